@@ -1,0 +1,181 @@
+"""The ``symdesign`` command line.
+
+``symdesign design CONFIG.toml [--set table.key=value ...] [--json]``
+    The evaluated design.
+``symdesign derive CONFIG.toml [--set ...] [--json | --latex]``
+    The closed forms (strings :func:`sympy.sympify` parses back, or LaTeX).
+``symdesign check CONFIG.toml [--set ...] [--tol 1e-9] [--json]``
+    Symbolic design against the numeric twin; exit status 1 above the tolerance.
+
+Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any, Sequence
+
+from .config import load_config
+from .errors import SymdesignError
+
+__all__ = ["main", "build_parser"]
+
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401  (argparse API)
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``symdesign`` command."""
+    p = _Parser(prog="symdesign", description="Symbolic-first design of friction-compensating "
+                "motion controllers.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(sp_: argparse.ArgumentParser) -> None:
+        sp_.add_argument("config", help="TOML configuration file")
+        sp_.add_argument("--set", dest="overrides", action="append", default=[],
+                         metavar="TABLE.KEY=VALUE", help="override one key (repeatable)")
+
+    d = sub.add_parser("design", help="evaluate a design")
+    common(d)
+    d.add_argument("--json", action="store_true", help="print JSON")
+    r = sub.add_parser("derive", help="print the closed forms")
+    common(r)
+    fmt = r.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="print JSON (sympify-able strings)")
+    fmt.add_argument("--latex", action="store_true", help="print LaTeX")
+    c = sub.add_parser("check", help="compare the symbolic design with the numeric twin")
+    common(c)
+    c.add_argument("--tol", type=float, default=1e-9, help="relative tolerance (default 1e-9)")
+    c.add_argument("--json", action="store_true", help="print JSON")
+    return p
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-safe: non-finite floats become None."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def _fmt_poly(c: list[float] | None) -> str:
+    return "-" if c is None else "[" + ", ".join(f"{x:.8g}" for x in c) + "]"
+
+
+def _cmd_design(args) -> int:
+    from .design import design
+    cfg = load_config(args.config, args.overrides)
+    d = design(cfg)
+    if args.json:
+        print(json.dumps(_clean(d.to_dict()), indent=2, sort_keys=True))
+        return EXIT_OK
+    out = d.to_dict()
+    print(f"{out['loop']} loop, design model {out['friction']}, {out['method']}, "
+          f"{out['controller']} (Tf from the {out['deadbeat_model']} model), {out['reference']} reference")
+    zeta = "-" if out["zeta"] is None else f"{out['zeta']:.6g}"
+    print(f"  zeta = {zeta}   wn = {out['wn']:.6g} rad/s   K = {_fmt_poly(out['K'])}")
+    gains = f"  Pv = {out['Pv']:.6g}" + ("" if out["Pp"] is None else f"   Pp = {out['Pp']:.6g}")
+    if out["tuning"]:
+        gains += f"   (chose {', '.join(out['tuning']['tuned'])}: {out['tuning']['criterion']})"
+    print(gains)
+    print(f"  Tf(s) = {_fmt_poly(out['Tf']['num'])} / {_fmt_poly(out['Tf']['den'])}   (descending s)")
+    for key in ("Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
+        print(f"  {key:<3}= {_fmt_poly(out[key])}   (ascending q)")
+    a = out["achieved"]
+    print(f"  achieved: Tf settles (2 %) in {a['settling_time']:.4g} s with {a['overshoot']:.3g} % "
+          f"overshoot; pole placement alone {a['placement_settling_time']:.4g} s")
+    print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
+    return EXIT_OK
+
+
+def _cmd_derive(args) -> int:
+    import sympy as sp
+
+    from .derivation import derive
+    from .expfuncs import to_elementary
+    cfg = load_config(args.config, args.overrides)
+    der = derive(cfg.structure())
+    data = der.to_json()
+    data["Pv"] = "Pv"
+    data["Pp"] = "Pp" if cfg.design.loop == "position" else None
+    facts = der.facts
+    data["controllable"] = str(sp.Ne(facts["controllability"]["determinant"], 0, evaluate=False))
+    data["observable"] = str(sp.Ne(facts["observability"]["determinant"], 0, evaluate=False))
+    if args.json:
+        print(json.dumps(data, indent=2, sort_keys=True))
+        return EXIT_OK
+    if args.latex:
+        for name, expr in der.definitions:
+            print(f"{sp.latex(sp.Symbol(name))} = {sp.latex(expr)}")
+        for key in ("zeta", "wn", "K", "Tf", "Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
+            val = der.quantity(key)
+            if val is None:
+                continue
+            if key == "Tf":
+                s = sp.Symbol("s")
+                num = sum(c * s ** (len(val["num"]) - 1 - i) for i, c in enumerate(val["num"]))
+                den = sum(c * s ** (len(val["den"]) - 1 - i) for i, c in enumerate(val["den"]))
+                print(f"T_f(s) = {sp.latex(num / den)}")
+            elif isinstance(val, list):
+                q = sp.Symbol("q")
+                print(f"{sp.latex(sp.Symbol(key))}(q) = {sp.latex(sum(c * q**i for i, c in enumerate(val)))}")
+            else:
+                print(f"{sp.latex(sp.Symbol(key))} = {sp.latex(val)}")
+        return EXIT_OK
+    print(f"closed forms of {cfg.structure().key()} (free symbols: primary symbols and the definitions)")
+    for name, expr in der.definitions:
+        print(f"  {name} = {to_elementary(expr)}")
+    for key in ("zeta", "wn", "K", "Tf", "Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
+        print(f"  {key} = {data[key]}")
+    return EXIT_OK
+
+
+def _cmd_check(args) -> int:
+    from .check import compare
+    if not (args.tol > 0 and math.isfinite(args.tol)):
+        raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
+    cfg = load_config(args.config, args.overrides)
+    rep = compare(cfg, tol=args.tol)
+    if args.json:
+        print(json.dumps(_clean(rep.to_dict()), indent=2, sort_keys=True))
+    else:
+        print(f"{'quantity':<8} {'rel. difference':>16} {'tolerance':>10}")
+        for d in rep.differences:
+            print(f"{d.quantity:<8} {d.difference:>16.3e} {d.tolerance:>10.1e}  {'ok' if d.ok else 'FAIL'}")
+        print(("agree" if rep.ok else "DISAGREE") + f": largest relative difference {rep.worst:.3e}")
+    return EXIT_OK if rep.ok else EXIT_CHECK_FAILED
+
+
+_COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        return _COMMANDS[args.command](args)
+    except (_UsageError, SymdesignError) as exc:
+        print(f"symdesign: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,325 @@
+"""Configuration: read, override, validate — the one place where input is checked.
+
+A configuration is a TOML file with the tables ``[plant]``, ``[design]`` and
+``[reference]`` (see the README for every key).  :func:`load_config` reads it,
+applies ``--set table.key=value`` overrides, checks every value once, and returns a
+frozen :class:`Config`.  Both the symbolic derivation and the numeric twin start
+from a :class:`Config`; this is the only code they share.
+
+Examples
+--------
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> cfg.design.loop, cfg.design.friction, cfg.numbers()["PO"]
+('velocity', 'tanh', 0.05)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+from .errors import ConfigError, ParameterError
+
+__all__ = [
+    "Plant",
+    "DesignOptions",
+    "Reference",
+    "Config",
+    "Structure",
+    "load_config",
+    "config_from_dict",
+    "apply_override",
+    "VALID_KEYS",
+]
+
+LOOPS = ("velocity", "position")
+FRICTIONS = ("omit", "tanh")
+METHODS = ("settling", "itae")
+CONTROLLERS = ("deadbeat", "pole_placement")
+DEADBEAT_MODELS = ("design", "viscous")
+REFERENCE_KINDS = ("step", "ramp", "sine")
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Physical plant ``J q'' + Fc sgn(q') + Fv q' = u + d``."""
+
+    J: float
+    Fc: float
+    Fv: float
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """Structural choices and specifications of one design."""
+
+    loop: str
+    friction: str = "tanh"
+    lam: float = 2.0
+    method: str = "settling"
+    settling_time: float = 0.01
+    overshoot: float = 5.0
+    sample_time: float = 0.01
+    controller: str = "deadbeat"
+    Pv: float | None = None
+    Pp: float | None = None
+    deadbeat_model: str = "design"
+    tracking_degrees: tuple[int, int] | None = None
+    feedback_degrees: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Reference signal: ``step`` of height ``A``, ``ramp`` ``A t`` or ``sine`` ``A sin(omega t)``."""
+
+    kind: str = "step"
+    amplitude: float = 1.0
+    omega: float = 2.0
+    round_digits: int | None = None
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What a symbolic derivation depends on: the choices, not the numbers.
+
+    Two configurations with equal :class:`Structure` share one derivation (and one
+    cache entry); only their numbers differ.
+    """
+
+    loop: str
+    friction: str
+    method: str
+    controller: str
+    deadbeat_model: str
+    reference: str
+    tracking_degrees: tuple[int, int] | None = None
+    feedback_degrees: tuple[int, int] | None = None
+
+    def key(self) -> str:
+        """A stable text key of the structure, used for cache file names."""
+        parts = [self.loop, self.friction, self.method, self.controller,
+                 self.deadbeat_model, self.reference]
+        for degs in (self.tracking_degrees, self.feedback_degrees):
+            parts.append("min" if degs is None else f"{degs[0]}-{degs[1]}")
+        return "_".join(parts)
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration."""
+
+    plant: Plant
+    design: DesignOptions
+    reference: Reference = field(default_factory=Reference)
+
+    def structure(self) -> Structure:
+        """The structural choices that key the symbolic derivation."""
+        d = self.design
+        return Structure(
+            loop=d.loop, friction=d.friction, method=d.method, controller=d.controller,
+            deadbeat_model=d.deadbeat_model, reference=self.reference.kind,
+            tracking_degrees=d.tracking_degrees, feedback_degrees=d.feedback_degrees,
+        )
+
+    def numbers(self) -> dict[str, float]:
+        """Values of the primary symbols (``PO`` as a fraction, ``T`` the sample time).
+
+        ``Pv`` and ``Pp`` are absent when they are to be chosen automatically.
+        """
+        d, r = self.design, self.reference
+        out = {
+            "J": self.plant.J, "Fc": self.plant.Fc, "Fv": self.plant.Fv,
+            "lam": d.lam, "T": d.sample_time, "Ts": d.settling_time,
+            "PO": d.overshoot / 100.0, "A": r.amplitude, "omega": r.omega,
+        }
+        if d.Pv is not None:
+            out["Pv"] = d.Pv
+        if d.Pp is not None and d.loop == "position":
+            out["Pp"] = d.Pp
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data of the configuration (``None`` values left out), TOML-shaped."""
+        def clean(obj: Any) -> dict[str, Any]:
+            return {k: (list(v) if isinstance(v, tuple) else v)
+                    for k, v in asdict(obj).items() if v is not None}
+        return {"plant": clean(self.plant), "design": clean(self.design),
+                "reference": clean(self.reference)}
+
+    def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> "Config":
+        """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed."""
+        d = self.design
+        return replace(self, design=replace(d, Pv=d.Pv if Pv is None else Pv,
+                                            Pp=d.Pp if Pp is None else Pp))
+
+
+_TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference": Reference}
+VALID_KEYS: dict[str, tuple[str, ...]] = {
+    name: tuple(f.name for f in cls.__dataclass_fields__.values()) for name, cls in _TABLES.items()
+}
+
+
+def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Read a TOML configuration, apply ``table.key=value`` overrides and validate it.
+
+    Parameters
+    ----------
+    path
+        The TOML file.
+    overrides
+        Strings ``"table.key=value"``; ``value`` is read as a TOML value, or as a
+        bare string when it is not one (``design.loop=position``).
+
+    Raises
+    ------
+    ConfigError
+        The file is missing or not TOML, a key is unknown, a value has the wrong type.
+    ParameterError
+        A value is out of its valid range.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"configuration file {str(p)!r} does not exist; "
+                          "pass the path of a TOML file such as examples/velocity_settling.toml") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read configuration file {str(p)!r}: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{str(p)!r} is not valid TOML: {exc}") from None
+    for item in overrides:
+        apply_override(data, item)
+    return config_from_dict(data)
+
+
+def apply_override(data: dict[str, Any], item: str) -> None:
+    """Apply one ``table.key=value`` override to raw configuration data, in place."""
+    if "=" not in item or "." not in item.split("=", 1)[0]:
+        raise ConfigError(f"override {item!r} is not of the form table.key=value "
+                          "(for example design.Pv=60)")
+    dotted, raw = item.split("=", 1)
+    table, key = (s.strip() for s in dotted.split(".", 1))
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    tbl = data.setdefault(table, {})
+    if not isinstance(tbl, dict):
+        raise ConfigError(f"override {item!r}: {table!r} is not a table")
+    tbl[key] = value
+
+
+def config_from_dict(data: Mapping[str, Any]) -> Config:
+    """Validate raw configuration data (as read from TOML) into a :class:`Config`."""
+    for table in data:
+        if table not in _TABLES:
+            raise ConfigError(f"unknown table [{table}]; valid tables are "
+                              + ", ".join(f"[{t}]" for t in _TABLES))
+    raw = {name: dict(data.get(name, {})) for name in _TABLES}
+    for name, values in raw.items():
+        for key in values:
+            if key not in VALID_KEYS[name]:
+                raise ConfigError(f"unknown key {name}.{key}; valid keys of [{name}] are "
+                                  + ", ".join(VALID_KEYS[name]))
+    plant = _plant(raw["plant"])
+    design = _design(raw["design"])
+    reference = _reference(raw["reference"])
+    return Config(plant=plant, design=design, reference=reference)
+
+
+def _number(table: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{table}.{key} = {value!r} is not a number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{table}.{key} = {value!r} is not finite; give a finite number")
+    return v
+
+
+def _choice(table: str, key: str, value: Any, valid: tuple[str, ...]) -> str:
+    if value not in valid:
+        raise ConfigError(f"{table}.{key} = {value!r} is not valid; choose one of "
+                          + ", ".join(repr(v) for v in valid))
+    return value
+
+
+def _positive(table: str, key: str, value: Any, what: str = "") -> float:
+    v = _number(table, key, value)
+    if v <= 0:
+        raise ParameterError(f"{table}.{key} = {value!r} must be > 0{what}")
+    return v
+
+
+def _plant(values: dict[str, Any]) -> Plant:
+    for key in ("J", "Fc", "Fv"):
+        if key not in values:
+            raise ConfigError(f"plant.{key} is missing; [plant] needs J (> 0), Fc (>= 0) and Fv (>= 0)")
+    J = _positive("plant", "J", values["J"], " (the inertia)")
+    out = {"J": J}
+    for key in ("Fc", "Fv"):
+        v = _number("plant", key, values[key])
+        if v < 0:
+            raise ParameterError(f"plant.{key} = {values[key]!r} is negative; friction must be >= 0")
+        out[key] = v
+    return Plant(**out)
+
+
+def _degrees(key: str, value: Any) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value)):
+        raise ConfigError(f"design.{key} = {value!r} must be a list of two non-negative integers "
+                          "[deg X, deg Y]; leave it out for the minimal degrees")
+    return (value[0], value[1])
+
+
+def _design(values: dict[str, Any]) -> DesignOptions:
+    if "loop" not in values:
+        raise ConfigError("design.loop is missing; choose 'velocity' or 'position'")
+    d = DesignOptions(loop=_choice("design", "loop", values["loop"], LOOPS))
+    out: dict[str, Any] = {"loop": d.loop}
+    out["friction"] = _choice("design", "friction", values.get("friction", d.friction), FRICTIONS)
+    out["method"] = _choice("design", "method", values.get("method", d.method), METHODS)
+    out["controller"] = _choice("design", "controller", values.get("controller", d.controller),
+                                CONTROLLERS)
+    out["deadbeat_model"] = _choice("design", "deadbeat_model",
+                                    values.get("deadbeat_model", d.deadbeat_model), DEADBEAT_MODELS)
+    lam = _number("design", "lam", values.get("lam", d.lam))
+    if out["friction"] == "tanh" and lam <= 0:
+        raise ParameterError(f"design.lam = {values.get('lam')!r} must be > 0 with friction = 'tanh'")
+    out["lam"] = lam
+    for key in ("settling_time", "sample_time"):
+        out[key] = _positive("design", key, values.get(key, getattr(d, key)), " (a time in seconds)")
+    po = _number("design", "overshoot", values.get("overshoot", d.overshoot))
+    if not 0 < po < 100:
+        raise ParameterError(f"design.overshoot = {values.get('overshoot')!r} must lie in (0, 100) "
+                             "percent (5 for 5 %)")
+    out["overshoot"] = po
+    for key in ("Pv", "Pp"):
+        if key in values:
+            out[key] = _positive("design", key, values[key], "; leave it out to choose it automatically")
+    out["tracking_degrees"] = _degrees("tracking_degrees", values.get("tracking_degrees"))
+    out["feedback_degrees"] = _degrees("feedback_degrees", values.get("feedback_degrees"))
+    return DesignOptions(**out)
+
+
+def _reference(values: dict[str, Any]) -> Reference:
+    r = Reference()
+    kind = _choice("reference", "kind", values.get("kind", r.kind), REFERENCE_KINDS)
+    amplitude = _number("reference", "amplitude", values.get("amplitude", r.amplitude))
+    if amplitude == 0:
+        raise ParameterError("reference.amplitude = 0 gives no reference; give a non-zero amplitude")
+    omega = _positive("reference", "omega", values.get("omega", r.omega), " (rad/s)")
+    digits = values.get("round_digits")
+    if digits is not None and (isinstance(digits, bool) or not isinstance(digits, int) or digits < 1):
+        raise ConfigError(f"reference.round_digits = {digits!r} must be an integer >= 1 "
+                          "(significant digits), or left out for the exact internal model")
+    return Reference(kind=kind, amplitude=amplitude, omega=omega, round_digits=digits)

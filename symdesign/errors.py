@@ -1,0 +1,36 @@
+"""Typed errors of symdesign.
+
+Every error raised on bad input derives from :class:`SymdesignError` and carries a
+message that names the offending value and says what would be valid, so that the
+command line can print it as one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "SymdesignError",
+    "ConfigError",
+    "ParameterError",
+    "NotCoprimeError",
+    "DegreeError",
+]
+
+
+class SymdesignError(Exception):
+    """Base class of every error symdesign raises on bad input."""
+
+
+class ConfigError(SymdesignError, ValueError):
+    """The configuration file or an override is malformed (unknown key, bad type, missing file)."""
+
+
+class ParameterError(ConfigError):
+    """A parameter value is outside its physical or mathematical range."""
+
+
+class NotCoprimeError(SymdesignError, ArithmeticError):
+    """Two polynomials of a Diophantine equation share a root, so no solution exists."""
+
+
+class DegreeError(SymdesignError, ArithmeticError):
+    """The requested degrees of a Diophantine solution admit no solution."""

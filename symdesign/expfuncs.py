@@ -1,0 +1,224 @@
+"""Entire functions that keep the ZOH closed forms valid at repeated poles.
+
+The matrix exponential of a loop's companion matrix is written with functions that
+are *entire* in the coefficients, so one expression covers real, repeated and complex
+poles (DESIGN.md §4):
+
+``coshsqrt(w)``
+    ``cosh(sqrt(w))`` — for ``w < 0`` this is ``cos(sqrt(-w))``.
+``sinhcsqrt(w)``
+    ``sinh(sqrt(w))/sqrt(w)`` — ``sin(sqrt(-w))/sqrt(-w)`` for ``w < 0``, 1 at 0.
+    Elementary form: ``sinc(I*sqrt(w))``.
+``expdd3(x, w)``
+    ``(exp(x) - cosh(sqrt(w)) - x sinh(sqrt(w))/sqrt(w)) / (x**2 - w)``: the second
+    divided difference of ``exp`` at the nodes ``x, sqrt(w), -sqrt(w)``.  Entire in
+    ``(x, w)``: the quotient's 0/0 at ``x**2 = w`` (a pole of the cubic meeting one of
+    the quadratic factor's) is removable.
+``cubicroot(a2, a1, a0)``
+    A real root of ``s**3 + a2 s**2 + a1 s + a0`` (Cardano when one root is real, the
+    trigonometric form when all three are).
+
+Each is a SymPy :class:`~sympy.core.function.Function` with a ``rewrite("elementary")``
+that gives a form :func:`sympy.sympify` parses without this module, and a numeric
+implementation in :data:`NUMERIC` that is accurate where the elementary quotient
+loses all digits (by power series near the removable singularities).
+
+Examples
+--------
+>>> import numpy as np
+>>> float(NUMERIC["expdd3"](np.array(0.0), np.array(0.0)))   # exp[0, 0, 0] = 1/2
+0.5
+>>> y = 2.0                                  # x = y: a pole meets the quadratic's
+>>> exact = (np.exp(y) - np.sinh(y) / y) / (2 * y)
+>>> bool(abs(NUMERIC["expdd3"](np.array(y), np.array(y * y)) - exact) < 1e-14 * exact)
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["coshsqrt", "sinhcsqrt", "expdd3", "cubicroot", "NUMERIC", "to_elementary"]
+
+
+class coshsqrt(sp.Function):
+    """``cosh(sqrt(w))``, entire in ``w``."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, w):
+        if w.is_zero:
+            return sp.S.One
+
+    def _eval_rewrite_as_elementary(self, w, **kwargs):
+        return sp.cosh(sp.sqrt(w))
+
+    def fdiff(self, argindex=1):
+        (w,) = self.args
+        return sinhcsqrt(w) / 2
+
+    def _latex(self, printer):
+        return r"\cosh\sqrt{%s}" % printer._print(self.args[0])
+
+
+class sinhcsqrt(sp.Function):
+    """``sinh(sqrt(w))/sqrt(w)``, entire in ``w``, 1 at ``w = 0``."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, w):
+        if w.is_zero:
+            return sp.S.One
+
+    def _eval_rewrite_as_elementary(self, w, **kwargs):
+        return sp.sinc(sp.I * sp.sqrt(w))
+
+    def _latex(self, printer):
+        a = printer._print(self.args[0])
+        return r"\frac{\sinh\sqrt{%s}}{\sqrt{%s}}" % (a, a)
+
+
+class expdd3(sp.Function):
+    """Second divided difference of ``exp`` at ``x, sqrt(w), -sqrt(w)``; entire."""
+
+    nargs = 2
+
+    def _eval_rewrite_as_elementary(self, x, w, **kwargs):
+        return (sp.exp(x) - sp.cosh(sp.sqrt(w)) - x * sp.sinc(sp.I * sp.sqrt(w))) / (x**2 - w)
+
+    def _latex(self, printer):
+        x, w = (printer._print(a) for a in self.args)
+        return r"\operatorname{exp}\left[%s, \pm\sqrt{%s}\right]" % (x, w)
+
+
+class cubicroot(sp.Function):
+    """A real root of the monic cubic ``s**3 + a2 s**2 + a1 s + a0``."""
+
+    nargs = 3
+
+    def _eval_rewrite_as_elementary(self, a2, a1, a0, **kwargs):
+        P = a1 - a2**2 / 3
+        Q = 2 * a2**3 / 27 - a2 * a1 / 3 + a0
+        D = Q**2 / 4 + P**3 / 27
+
+        def cbrt(x):
+            return sp.sign(x) * sp.Abs(x) ** sp.Rational(1, 3)
+
+        one_real = cbrt(-Q / 2 + sp.sqrt(D)) + cbrt(-Q / 2 - sp.sqrt(D))
+        three_real = 2 * sp.sqrt(-P / 3) * sp.cos(
+            sp.acos(3 * Q / (2 * P) * sp.sqrt(-3 / P)) / 3)
+        return sp.Piecewise((one_real, sp.Ge(D, 0)), (three_real, True)) - a2 / 3
+
+    def _latex(self, printer):
+        a2, a1, a0 = (printer._print(a) for a in self.args)
+        return r"\operatorname{root}_{\mathbb{R}}\left(s^3 + %s s^2 + %s s + %s\right)" % (a2, a1, a0)
+
+
+def to_elementary(expr: sp.Basic) -> sp.Basic:
+    """Rewrite the functions of this module into elementary SymPy functions."""
+    return expr.rewrite("elementary")
+
+
+# --------------------------------------------------------------------------- numerics
+
+def _coshsqrt_num(w):
+    w = np.asarray(w, dtype=float)
+    r = np.sqrt(np.abs(w))
+    return np.where(w >= 0, np.cosh(r), np.cos(r))
+
+
+def _sinhcsqrt_num(w):
+    w = np.asarray(w, dtype=float)
+    r = np.sqrt(np.abs(w))
+    safe = np.where(r == 0, 1.0, r)
+    # sinh(r)/r and sin(r)/r have no cancellation; only r == 0 needs its limit.
+    val = np.where(w >= 0, np.sinh(safe), np.sin(safe)) / safe
+    return np.where(r == 0, 1.0, val)
+
+
+_SERIES_TERMS = 40
+_INV_FACT = np.array([1.0 / math.factorial(k + 2) for k in range(_SERIES_TERMS)])
+
+
+def _expdd3_series(x, w):
+    """sum_k h_k(x, y, -y)/(k+2)!, with h_k(x, y, -y) = sum_{i+2j=k} x^i w^j."""
+    # Generating function 1/((1 - x t)(1 - w t^2)): h_k = x h_{k-1} + (w^(k/2) if k even).
+    h = np.ones_like(x)
+    wpow = np.ones_like(x)
+    total = h * _INV_FACT[0]
+    for k in range(1, _SERIES_TERMS):
+        h = x * h
+        if k % 2 == 0:
+            wpow = wpow * w
+            h = h + wpow
+        total = total + h * _INV_FACT[k]
+    return total
+
+
+def _phi1(z):
+    """expm1(z)/z, 1 at 0."""
+    safe = np.where(z == 0, 1.0, z)
+    return np.where(z == 0, 1.0, np.expm1(safe) / safe)
+
+
+def _expdd3_num(x, w):
+    x, w = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(w, dtype=float))
+    y = np.sqrt(np.abs(w))
+    radius = np.maximum(np.abs(x), y)
+    with np.errstate(all="ignore"):
+        # Closed form, fine away from x**2 = w.
+        closed = (np.exp(x) - _coshsqrt_num(w) - x * _sinhcsqrt_num(w)) / (x * x - w)
+        # Near x = +y (w > 0): (exp[x, y] - exp[y, -y]) / (x + y); x + y is large there.
+        near_plus = (np.exp(y) * _phi1(x - y) - _sinhcsqrt_num(w)) / (x + y)
+        near_minus = (np.exp(-y) * _phi1(x + y) - _sinhcsqrt_num(w)) / (x - y)
+        series = _expdd3_series(np.where(radius <= 1.5, x, 0.0), np.where(radius <= 1.5, w, 0.0))
+    out = closed
+    out = np.where((w > 0) & (np.abs(x - y) < 0.5), near_plus, out)
+    out = np.where((w > 0) & (np.abs(x + y) < 0.5), near_minus, out)
+    out = np.where(radius <= 1.5, series, out)
+    return out
+
+
+def _cubicroot_num(a2, a1, a0):
+    a2, a1, a0 = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (a2, a1, a0)))
+    P = a1 - a2 * a2 / 3.0
+    Q = 2.0 * a2**3 / 27.0 - a2 * a1 / 3.0 + a0
+    D = Q * Q / 4.0 + P**3 / 27.0
+    with np.errstate(all="ignore"):
+        # One real root: u = cbrt(-Q/2 - sign(Q) sqrt(D)) avoids cancellation.
+        sq = np.sqrt(np.maximum(D, 0.0))
+        u = np.cbrt(-Q / 2.0 - np.where(Q >= 0, 1.0, -1.0) * sq)
+        one = np.where(u == 0, 0.0, u - P / (3.0 * np.where(u == 0, 1.0, u)))
+        Pn = np.where(P < 0, P, -1.0)
+        arg = np.clip(3.0 * Q / (2.0 * Pn) * np.sqrt(-3.0 / Pn), -1.0, 1.0)
+        three = 2.0 * np.sqrt(-Pn / 3.0) * np.cos(np.arccos(arg) / 3.0)
+    t = np.where((D >= 0) | (P >= 0), one, three)
+    r = t - a2 / 3.0
+    # Guarded Newton polish: the ZOH forms need a small residual char(r), not an exact r.
+    for _ in range(3):
+        f = ((r + a2) * r + a1) * r + a0
+        df = (3.0 * r + 2.0 * a2) * r + a1
+        with np.errstate(all="ignore"):
+            step = np.where(df != 0, f / np.where(df != 0, df, 1.0), 0.0)
+        cand = r - step
+        fc = ((cand + a2) * cand + a1) * cand + a0
+        r = np.where(np.isfinite(cand) & (np.abs(fc) < np.abs(f)), cand, r)
+    return r
+
+
+#: Numeric implementations, by function name, for evaluating printed closed forms.
+NUMERIC = {
+    "coshsqrt": _coshsqrt_num,
+    "sinhcsqrt": _sinhcsqrt_num,
+    "expdd3": _expdd3_num,
+    "cubicroot": _cubicroot_num,
+}
+
+#: The SymPy classes, by name, for parsing stored closed forms back.
+SYMPY_FUNCTIONS = {"coshsqrt": coshsqrt, "sinhcsqrt": sinhcsqrt, "expdd3": expdd3,
+                   "cubicroot": cubicroot}

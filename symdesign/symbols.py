@@ -1,0 +1,42 @@
+"""The primary symbols every closed form is written in.
+
+``J, Fc, Fv`` (plant), ``lam`` (tanh smoothing), ``T`` (sample time), ``Ts`` (settling
+time), ``PO`` (overshoot as a fraction), ``Pv, Pp`` (integral and position gains),
+``A, omega`` (reference amplitude and frequency), and ``s``, ``q`` (Laplace variable,
+backward shift ``q = z^-1``).  All are positive reals, which lets SymPy simplify
+``sqrt(J**2) -> J`` and keeps the printed forms short.
+
+Examples
+--------
+>>> from symdesign.symbols import J, Fc, lam, PRIMARY
+>>> sorted(PRIMARY)[:4]
+['A', 'Fc', 'Fv', 'J']
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+__all__ = ["J", "Fc", "Fv", "lam", "T", "Ts", "PO", "Pv", "Pp", "A", "omega",
+           "s", "q", "PRIMARY", "primary_locals"]
+
+J, Fc, Fv, lam, T, Ts, PO, Pv, Pp, A, omega = sp.symbols(
+    "J Fc Fv lam T Ts PO Pv Pp A omega", positive=True)
+# Fc may be zero; "nonnegative" keeps that legal while still giving sqrt(Fc**2) = Fc.
+Fc = sp.Symbol("Fc", nonnegative=True)
+Fv = sp.Symbol("Fv", nonnegative=True)
+s = sp.Symbol("s")
+q = sp.Symbol("q")
+
+#: name -> symbol of every primary symbol, in a fixed order.
+PRIMARY: dict[str, sp.Symbol] = {
+    "J": J, "Fc": Fc, "Fv": Fv, "lam": lam, "T": T, "Ts": Ts, "PO": PO,
+    "Pv": Pv, "Pp": Pp, "A": A, "omega": omega,
+}
+
+
+def primary_locals() -> dict[str, sp.Basic]:
+    """A ``locals`` mapping for :func:`sympy.sympify` that restores the assumptions."""
+    out: dict[str, sp.Basic] = dict(PRIMARY)
+    out.update({"s": s, "q": q})
+    return out
