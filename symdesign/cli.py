@@ -118,7 +118,8 @@ def _cmd_derive(args) -> int:
     data["controllable"] = str(sp.Ne(facts["controllability"]["determinant"], 0, evaluate=False))
     data["observable"] = str(sp.Ne(facts["observability"]["determinant"], 0, evaluate=False))
     if args.json:
-        print(json.dumps(data, indent=2, sort_keys=True))
+        # Not sorted: "definitions" keeps its dependency order (each uses earlier ones).
+        print(json.dumps(data, indent=2))
         return EXIT_OK
     if args.latex:
         for name, expr in der.definitions:

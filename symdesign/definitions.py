@@ -32,16 +32,20 @@ class Definitions:
 
     items: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
 
-    def add(self, name: str, expr: sp.Expr) -> sp.Symbol:
+    def add(self, name: str, expr: sp.Expr, *, force: bool = False) -> sp.Symbol:
         """Define ``name = expr`` and return the symbol standing for it.
 
-        A constant or a bare symbol is returned as it is, with no new name.
+        A number is returned as it is, and so is a bare symbol unless ``force``.
+        ``name`` must read back as a plain symbol under :func:`sympy.sympify`
+        (not ``E``, ``S``, ``zeta``, ...).
         """
         expr = sp.sympify(expr)
-        if expr.is_Atom:
+        if expr.is_Number or (expr.is_Atom and not force):
             return expr
         if any(sym.name == name for sym, _ in self.items):
             raise ValueError(f"definition {name!r} exists already")
+        if not isinstance(sp.sympify(name), sp.Symbol):
+            raise ValueError(f"definition name {name!r} means something else to sympify")
         sym = sp.Symbol(name, real=True)
         self.items.append((sym, expr))
         return sym

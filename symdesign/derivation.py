@@ -83,7 +83,7 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
     defs = Definitions()
     lm = statespace.linearize(st.loop, st.friction)
     zeta_e, wn_e, _ = specs.loop_specs(st.loop, st.method)
-    zeta = None if zeta_e is None else defs.add("zeta", zeta_e)
+    zeta = None if zeta_e is None else defs.add("zeta_s", zeta_e)
     wn = defs.add("wn", wn_e)
     if st.loop == "velocity":
         target = sp.expand(sp.Symbol("s") + wn)
@@ -102,8 +102,9 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
     a = [defs.add(f"a{n - 1 - k}", c) for k, c in enumerate(den[1:])]
     zdefs, Np_e, Dp_e = zoh(a[-1], a, T)
     defs.extend(zdefs)
-    Np = [Np_e[0]] + [defs.add(f"Np_{k}", Np_e[k]) for k in range(1, n + 1)]
-    Dp = [Dp_e[0]] + [defs.add(f"Dp_{k}", Dp_e[k]) for k in range(1, n + 1)]
+    # The deadbeat closed forms are written in Np_k, Dp_k: define them even when atomic.
+    Np = [Np_e[0]] + [defs.add(f"Np_{k}", Np_e[k], force=True) for k in range(1, n + 1)]
+    Dp = [Dp_e[0]] + [defs.add(f"Dp_{k}", Dp_e[k], force=True) for k in range(1, n + 1)]
     Nr_e, Dr_e = reference.internal_model(st.reference)
     Nr = [defs.add(f"Nr_{k}", c) for k, c in enumerate(Nr_e)]
     Dr = [Dr_e[0]] + [defs.add(f"Dr_{k}", c) for k, c in enumerate(Dr_e) if k > 0]
@@ -170,7 +171,7 @@ def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict
     ctrb = code(facts["controllability"]["determinant"])
     obsv = code(facts["observability"]["determinant"])
     lines.append("    return {")
-    lines.append(f"        'zeta': {zeta}, 'wn': wn, 'K': {lst(quantities['K'])},")
+    lines.append(f"        'zeta': {zeta}, 'wn': {code(quantities['wn'])}, 'K': {lst(quantities['K'])},")
     lines.append(f"        'target': {lst(quantities['target']['den'])},")
     lines.append(f"        'Tf_num': {lst(quantities['Tf']['num'])}, 'Tf_den': {lst(quantities['Tf']['den'])},")
     for key in ("Np", "Dp", "Nr", "Dr"):

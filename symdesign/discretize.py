@@ -10,7 +10,9 @@ companion realization ``(A, B, C)`` is sampled as ``Ad = e^{AT}``,
 
 * ``n = 2``: with ``m = -a1/2`` and ``Delta = a1^2/4 - a0``,
   ``e^{AT} = e^{mT} [(C - m S) I + S A]``, ``C = cosh(T sqrt(Delta))``,
-  ``S = sinh(T sqrt(Delta))/sqrt(Delta)`` — entire in ``Delta``.
+  ``S = sinh(T sqrt(Delta))/sqrt(Delta)`` — entire in ``Delta``.  (In the
+  definitions they are named ``Em = e^{mT}``, ``Ch = C`` and ``Sh = S``, since
+  ``E`` and ``S`` mean other things to :func:`sympy.sympify`.)
 * ``n = 3``: with a real root ``p`` of the cubic and its quadratic cofactor
   ``s^2 + c1 s + c0``, Newton interpolation of ``exp`` at the three poles gives
   ``e^{AT} = e^{mT} [(C - m S) I + S A] + G (A^2 + c1 A + c0 I)``, where
@@ -55,9 +57,9 @@ def _expm_companion(den: list[sp.Expr], T: sp.Expr, defs: Definitions) -> sp.Mat
         a1, a0 = den
         m = defs.add("m", -a1 / 2)
         delta = defs.add("Delta", a1**2 / 4 - a0)
-        E = defs.add("E", sp.exp(m * T))
-        C = defs.add("C", coshsqrt(delta * T**2))
-        S = defs.add("S", T * sinhcsqrt(delta * T**2))
+        E = defs.add("Em", sp.exp(m * T))
+        C = defs.add("Ch", coshsqrt(delta * T**2))
+        S = defs.add("Sh", T * sinhcsqrt(delta * T**2))
         return E * ((C - m * S) * eye + S * A)
     if n == 3:
         a2, a1, a0 = den
@@ -66,9 +68,9 @@ def _expm_companion(den: list[sp.Expr], T: sp.Expr, defs: Definitions) -> sp.Mat
         c0 = defs.add("c0", a1 + p * c1)
         m = defs.add("m", -c1 / 2)
         delta = defs.add("Delta", c1**2 / 4 - c0)
-        E = defs.add("E", sp.exp(m * T))
-        C = defs.add("C", coshsqrt(delta * T**2))
-        S = defs.add("S", T * sinhcsqrt(delta * T**2))
+        E = defs.add("Em", sp.exp(m * T))
+        C = defs.add("Ch", coshsqrt(delta * T**2))
+        S = defs.add("Sh", T * sinhcsqrt(delta * T**2))
         G = defs.add("G", T**2 * E * expdd3((p - m) * T, delta * T**2))
         return E * ((C - m * S) * eye + S * A) + G * (A * A + c1 * A + c0 * eye)
     raise ValueError(f"closed-form ZOH is derived for orders 2 and 3, not {n}")

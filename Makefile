@@ -1,0 +1,33 @@
+# Two entry points (see README):
+#   make run   set up .venv and run the main job on the thesis's example designs
+#   make test  set up .venv and run the test suite (what CI runs, via .ci/run)
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+EXAMPLES = $(sort $(wildcard examples/*.toml))
+
+.PHONY: run test bench setup clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $@
+
+setup: $(BIN)/.installed
+
+run: setup
+	@for f in $(EXAMPLES); do \
+	  echo "== $$f"; \
+	  $(BIN)/symdesign design $$f || exit $$?; \
+	  $(BIN)/symdesign check $$f | tail -n 1 || exit $$?; \
+	done
+
+test: setup
+	$(BIN)/python -m pytest
+
+bench: setup
+	$(BIN)/python benchmarks/bench_design.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis
