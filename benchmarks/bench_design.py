@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_design.py [--repeat N] [--cold-repeat M] [--json FILE]
+    .venv/bin/python benchmarks/bench_design.py [--repeat N] [--cold-repeat M]
+                                                [--blas-threads K] [--json FILE]
 
 What is measured (see benchmarks/README.md for the meaning of every row):
 
@@ -20,7 +21,10 @@ What is measured (see benchmarks/README.md for the meaning of every row):
 4. *twin* -- ``symdesign.twin.numeric_design(cfg)`` for the same parameter sets.
 
 All times are ``time.perf_counter`` wall times; medians over repetitions, a warm-up
-run excluded.  Nothing here asserts anything about times: numbers vary by machine.
+run excluded.  BLAS thread pools are pinned to one thread by default (``--blas-threads``)
+because every matrix here is tiny and an oversubscribed OpenBLAS pool adds stalls of
+milliseconds to single LAPACK calls.  Nothing here asserts anything about times:
+numbers vary by machine.
 """
 
 from __future__ import annotations
@@ -45,6 +49,8 @@ LOOPS = {
 }
 #: Relative perturbations of J span +-JITTER around the example's value.
 JITTER = 0.10
+#: Environment variables that set the BLAS/OpenMP thread pools (read at numpy/scipy import).
+BLAS_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 # =============================================================================== worker
@@ -108,6 +114,13 @@ def _run_worker(mode: str, loop: str | None, cache: Path) -> dict:
 
 
 # ============================================================================ measuring
+
+def _loadavg() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except (AttributeError, OSError):
+        return "unknown"
+
 
 def machine_info() -> dict:
     import control
@@ -214,7 +227,8 @@ def measure_warm(loop: str, repeat: int, cache: Path) -> dict:
     before = sderivation.DERIVATIONS_RUN["count"]
     t = time.perf_counter
     times = {"design": [], "evaluate": [], "evaluate_outer": [], "evaluator": [], "twin": [],
-             "step_metrics": []}
+             "step_metrics": [], "coprime_checks": []}
+    check = getattr(sdesign, "_check_coprime", None)
     diffs = []
     for cfg in cfgs:
         numbers = cfg.numbers()
@@ -235,6 +249,14 @@ def measure_warm(loop: str, repeat: int, cache: Path) -> dict:
             tuning.second_order_step_metrics(dsg.target[1], dsg.target[2])
         t1 = t()
         times["step_metrics"].append(t1 - t0)
+        if check is not None and cfg.design.controller == "deadbeat":
+            # design()'s coprimality checks (a private helper; skipped if it is gone).
+            d = cfg.design
+            t0 = t()
+            check(dsg.Np, dsg.Dr, "Np N1 + Dr Q1 = 1", d.tracking_degrees)
+            check(dsg.Np, dsg.Dp, "Np N2 + Dp Dc = 1", d.feedback_degrees)
+            t1 = t()
+            times["coprime_checks"].append(t1 - t0)
         diffs.append(_max_rel_diff(dsg, tw))
     times["max_rel_diff_design_vs_twin"] = max(diffs)
     times["sympy_derivations_run"] = sderivation.DERIVATIONS_RUN["count"] - before
@@ -276,6 +298,11 @@ def summarize(fresh: dict, warm: dict) -> dict:
              _stats([x["process_wall"] for x in f["disk"]])),
             ("cached design() [new J each rep]", _stats(w["design"])),
             ("  of which achieved step metrics (timed apart)", _stats(w["step_metrics"])),
+        ]
+        if w["coprime_checks"]:
+            r.append(("  of which coprime/Sylvester checks (timed apart)",
+                      _stats(w["coprime_checks"])))
+        r += [
             ("cached evaluate() + evaluate_outer()", _stats(w["evaluator"])),
             ("  of which evaluate()", _stats(w["evaluate"])),
             ("  of which evaluate_outer()", _stats(w["evaluate_outer"])),
@@ -309,6 +336,9 @@ def print_report(info: dict, summary: dict, warm: dict, fresh: dict, imports: li
           f"nproc {info['nproc']} (cpu_count {info['cpu_count']})")
     print(f"repetitions: warm {args.repeat} (J within +-{JITTER:.0%} of the example), "
           f"fresh-process {args.cold_repeat}; one warm-up run excluded from each")
+    blas = ", ".join(f"{v}={os.environ.get(v, '(unset)')}" for v in BLAS_VARS)
+    print(f"BLAS threads: {blas}")
+    print(f"load average before / after: {info['load_before']} / {info['load_after']}")
     print("NOTE: wall times; numbers vary by machine, load and library versions. "
           "Compare ratios, not absolute times.")
     width = max(len(name) for r in summary["rows"].values() for name, _ in r)
@@ -353,6 +383,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="repetitions of the in-process (warm) measurements (default 50)")
     p.add_argument("--cold-repeat", type=int, default=3,
                    help="fresh-process repetitions of cold derive and disk hit (default 3)")
+    p.add_argument("--blas-threads", type=int, default=1, metavar="N",
+                   help="set OPENBLAS/OMP/MKL_NUM_THREADS=N for all measurements (default 1: "
+                        "the matrices are tiny and a busy BLAS thread pool adds stalls); "
+                        "0 leaves the environment as it is")
     p.add_argument("--json", metavar="FILE", help="also write all raw samples and results as JSON")
     p.add_argument("--worker", choices=("cold", "disk", "imports"), help=argparse.SUPPRESS)
     p.add_argument("--config", help=argparse.SUPPRESS)
@@ -362,11 +396,21 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.repeat < 1 or args.cold_repeat < 1:
         p.error("--repeat and --cold-repeat must be >= 1")
+    if args.blas_threads < 0:
+        p.error("--blas-threads must be >= 0")
+    if "numpy" in sys.modules:
+        print("note: numpy already imported; --blas-threads may not take effect here",
+              file=sys.stderr)
+    if args.blas_threads:
+        # Before numpy/scipy are imported here; subprocesses inherit it.
+        for var in BLAS_VARS:
+            os.environ[var] = str(args.blas_threads)
     command = " ".join([os.path.relpath(sys.executable, ROOT),
                         os.path.relpath(Path(sys.argv[0]).resolve(), ROOT)] + sys.argv[1:])
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
 
+    load_before = _loadavg()
     print(f"import breakdown: {args.cold_repeat} fresh processes + 1 warm-up ...",
           file=sys.stderr, flush=True)
     imports = measure_imports(args.cold_repeat)
@@ -387,6 +431,8 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(warm_cache, ignore_errors=True)
 
     info = machine_info()
+    info["load_before"], info["load_after"] = load_before, _loadavg()
+    info["blas_env"] = {v: os.environ.get(v) for v in BLAS_VARS}
     summary = summarize(fresh, warm)
     print_report(info, summary, warm, fresh, imports, args, command)
     if args.json:

@@ -129,9 +129,9 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
     facts = {
         "A": lm.A, "B": lm.B, "C": lm.C, "D": lm.D,
         "controllability": {"matrix": ctrb.matrix, "determinant": ctrb.determinant,
-                            "condition": ctrb.condition},
+                            "condition": ctrb.condition, "rank": sp.Integer(ctrb.rank)},
         "observability": {"matrix": obsv.matrix, "determinant": obsv.determinant,
-                          "condition": obsv.condition},
+                          "condition": obsv.condition, "rank": sp.Integer(obsv.rank)},
     }
     return defs, quantities, facts
 

@@ -148,7 +148,7 @@ def _check_coprime(a: list[float], b: list[float], equation: str,
     Raises :class:`NotCoprimeError` when its two polynomials share a root.
     """
     nx, ny = degrees if degrees is not None else diophantine.minimal_degrees(a, b)
-    M = np.array(diophantine.sylvester(a, b, nx, ny).tolist(), dtype=float)
+    M = diophantine.sylvester_array(a, b, nx, ny)
     cond = float(np.linalg.cond(M))
     root = _common_root(a, b)
     first, second = equation.split()[0], equation.split()[3]

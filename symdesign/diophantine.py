@@ -26,7 +26,7 @@ import sympy as sp
 
 from .errors import DegreeError
 
-__all__ = ["degree", "minimal_degrees", "sylvester", "solve", "generic_rank"]
+__all__ = ["degree", "minimal_degrees", "sylvester", "sylvester_array", "solve", "generic_rank"]
 
 
 def degree(p: Sequence) -> int:
@@ -58,6 +58,18 @@ def sylvester(a: Sequence, b: Sequence, nx: int, ny: int) -> sp.Matrix:
     for j in range(ny + 1):
         for i, bi in enumerate(b[: db + 1]):
             M[i + j, nx + 1 + j] = bi
+    return M
+
+
+def sylvester_array(a: Sequence[float], b: Sequence[float], nx: int, ny: int):
+    """:func:`sylvester` for numbers, as a numpy array (no SymPy on the numeric path)."""
+    import numpy as np
+    da, db = degree(a), degree(b)
+    M = np.zeros((max(da + nx, db + ny) + 1, nx + ny + 2))
+    for j in range(nx + 1):
+        M[j:j + da + 1, j] = a[: da + 1]
+    for j in range(ny + 1):
+        M[j:j + db + 1, nx + 1 + j] = b[: db + 1]
     return M
 
 

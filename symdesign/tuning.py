@@ -101,7 +101,7 @@ def second_order_step_metrics(a1: float, a0: float) -> tuple[float, float]:
     m = -a1 / 2.0
     delta = a1 * a1 / 4.0 - a0
     horizon = 10.0 / (-m - np.sqrt(max(delta, 0.0)))
-    t = np.linspace(0.0, horizon, 20 * _SAMPLES + 1)
+    t = np.linspace(0.0, horizon, 2 * _SAMPLES + 1)
     w = delta * t * t
     y = 1.0 - np.exp(m * t) * (NUMERIC["coshsqrt"](w) - m * t * NUMERIC["sinhcsqrt"](w))
     return settling_and_overshoot(y, t[1] - t[0])
