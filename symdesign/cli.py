@@ -6,6 +6,10 @@
     The closed forms (strings :func:`sympy.sympify` parses back, or LaTeX).
 ``symdesign check CONFIG.toml [--set ...] [--tol 1e-9] [--json]``
     Symbolic design against the numeric twin; exit status 1 above the tolerance.
+``symdesign generate CONFIG.toml [--set ...] [--out DIR] [--lang python,c] [--name NAME]``
+    Emit the standalone controller (Python module, C header and source).
+``symdesign regenerate [--out generated] [--plan examples/generated.toml]``
+    Regenerate every controller committed in ``generated/``.
 
 Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
 """
@@ -60,6 +64,16 @@ def build_parser() -> argparse.ArgumentParser:
     common(c)
     c.add_argument("--tol", type=float, default=1e-9, help="relative tolerance (default 1e-9)")
     c.add_argument("--json", action="store_true", help="print JSON")
+    g = sub.add_parser("generate", help="emit a standalone controller (Python and C)")
+    common(g)
+    g.add_argument("--out", default="generated", help="output folder (must exist; default generated)")
+    g.add_argument("--lang", default="python,c", help="languages, comma-separated (default python,c)")
+    g.add_argument("--name", default=None,
+                   help="controller name, a valid identifier (default: the config file's stem)")
+    rg = sub.add_parser("regenerate", help="regenerate everything in generated/ from examples/")
+    rg.add_argument("--out", default="generated", help="output folder (default generated)")
+    rg.add_argument("--plan", default="examples/generated.toml",
+                    help="the list of controllers (default examples/generated.toml)")
     return p
 
 
@@ -163,7 +177,28 @@ def _cmd_check(args) -> int:
     return EXIT_OK if rep.ok else EXIT_CHECK_FAILED
 
 
-_COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check}
+def _cmd_generate(args) -> int:
+    from pathlib import Path
+
+    from codegen.generate import generate, parse_languages
+    langs = parse_languages(args.lang)
+    cfg = load_config(args.config, args.overrides)
+    name = args.name if args.name is not None else Path(args.config).stem
+    for path in generate(cfg, name=name, out_dir=args.out, languages=langs,
+                         source={"config": str(args.config), "set": list(args.overrides)}):
+        print(path)
+    return EXIT_OK
+
+
+def _cmd_regenerate(args) -> int:
+    from codegen.generate import regenerate
+    paths = regenerate(args.out, plan_path=args.plan)
+    print(f"regenerated {len(paths)} files in {args.out}")
+    return EXIT_OK
+
+
+_COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check,
+             "generate": _cmd_generate, "regenerate": _cmd_regenerate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -29,6 +29,7 @@ __all__ = [
     "DesignOptions",
     "Reference",
     "Config",
+    "Limits",
     "Structure",
     "load_config",
     "config_from_dict",
@@ -70,6 +71,27 @@ class DesignOptions:
     deadbeat_model: str = "design"
     tracking_degrees: tuple[int, int] | None = None
     feedback_degrees: tuple[int, int] | None = None
+    inner_sample_time: float | None = None
+
+    @property
+    def inner_period(self) -> float:
+        """The inner loop's sample time: ``inner_sample_time``, default ``sample_time / 20``."""
+        if self.inner_sample_time is not None:
+            return self.inner_sample_time
+        return self.sample_time / INNER_RATIO_DEFAULT
+
+    @property
+    def inner_ratio(self) -> int:
+        """Inner samples per outer sample (an integer by validation)."""
+        return int(round(self.sample_time / self.inner_period))
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Optional saturation of the motor force ``|u| <= u_max`` and the command ``|c| <= c_max``."""
+
+    u_max: float | None = None
+    c_max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -115,6 +137,7 @@ class Config:
     plant: Plant
     design: DesignOptions
     reference: Reference = field(default_factory=Reference)
+    limits: Limits = field(default_factory=Limits)
 
     def structure(self) -> Structure:
         """The structural choices that key the symbolic derivation."""
@@ -148,7 +171,7 @@ class Config:
             return {k: (list(v) if isinstance(v, tuple) else v)
                     for k, v in asdict(obj).items() if v is not None}
         return {"plant": clean(self.plant), "design": clean(self.design),
-                "reference": clean(self.reference)}
+                "reference": clean(self.reference), "limits": clean(self.limits)}
 
     def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> "Config":
         """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed."""
@@ -157,7 +180,10 @@ class Config:
                                             Pp=d.Pp if Pp is None else Pp))
 
 
-_TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference": Reference}
+_TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference": Reference,
+                            "limits": Limits}
+#: Default inner samples per outer sample.
+INNER_RATIO_DEFAULT = 20
 VALID_KEYS: dict[str, tuple[str, ...]] = {
     name: tuple(f.name for f in cls.__dataclass_fields__.values()) for name, cls in _TABLES.items()
 }
@@ -231,7 +257,8 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
     plant = _plant(raw["plant"])
     design = _design(raw["design"])
     reference = _reference(raw["reference"])
-    return Config(plant=plant, design=design, reference=reference)
+    limits = _limits(raw["limits"])
+    return Config(plant=plant, design=design, reference=reference, limits=limits)
 
 
 def _number(table: str, key: str, value: Any) -> float:
@@ -308,7 +335,24 @@ def _design(values: dict[str, Any]) -> DesignOptions:
             out[key] = _positive("design", key, values[key], "; leave it out to choose it automatically")
     out["tracking_degrees"] = _degrees("tracking_degrees", values.get("tracking_degrees"))
     out["feedback_degrees"] = _degrees("feedback_degrees", values.get("feedback_degrees"))
+    if "inner_sample_time" in values:
+        ti = _positive("design", "inner_sample_time", values["inner_sample_time"], " (seconds)")
+        ratio = out["sample_time"] / ti
+        if ti > out["sample_time"] or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ParameterError(
+                f"design.inner_sample_time = {values['inner_sample_time']!r} must divide "
+                f"design.sample_time = {out['sample_time']!r} a whole number of times "
+                f"(for example {out['sample_time'] / INNER_RATIO_DEFAULT:g})")
+        out["inner_sample_time"] = ti
     return DesignOptions(**out)
+
+
+def _limits(values: dict[str, Any]) -> Limits:
+    out = {}
+    for key in ("u_max", "c_max"):
+        if key in values:
+            out[key] = _positive("limits", key, values[key], "; leave it out for no limit")
+    return Limits(**out)
 
 
 def _reference(values: dict[str, Any]) -> Reference:

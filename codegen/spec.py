@@ -1,0 +1,82 @@
+"""The plain-data seam between a design and the templates.
+
+:func:`controller_spec` turns an evaluated :class:`~symdesign.design.Design` into a
+dict of strings, numbers and lists only — it survives ``json.dumps(sort_keys=True)``
+unchanged, and its hash decides whether files must be regenerated.  Templates see
+nothing else.
+
+Examples
+--------
+>>> from symdesign.config import config_from_dict
+>>> from symdesign.design import design
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> spec = controller_spec(design(cfg), name="vel")
+>>> spec["name"], spec["inner_ratio"], len(spec["N2"])
+('vel', 20, 2)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import keyword
+import re
+from typing import Any
+
+from symdesign.derivation import source_hash
+from symdesign.errors import ConfigError
+
+__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD"]
+
+INNER_METHOD = ("forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held "
+                "while the motor force is saturated and the error drives it further "
+                "(conditional-integration anti-windup)")
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_C_RESERVED = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double",
+               "else", "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long",
+               "register", "restrict", "return", "short", "signed", "sizeof", "static", "struct",
+               "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "main"}
+
+
+def check_name(name: str) -> str:
+    """``name`` if it is a valid Python module name and C identifier prefix, else raise."""
+    if not _NAME.match(name) or keyword.iskeyword(name) or name in _C_RESERVED:
+        raise ConfigError(f"controller name {name!r} is not a valid identifier; use letters, "
+                          "digits and '_', not starting with a digit (for example vel_case4_step)")
+    return name
+
+
+def controller_spec(design, *, name: str) -> dict[str, Any]:
+    """Plain data of the digital controller of ``design``, for the templates."""
+    check_name(name)
+    cfg = design.config
+    deadbeat = design.N1 is not None
+    spec: dict[str, Any] = {
+        "name": name,
+        "loop": cfg.design.loop,
+        "controller": cfg.design.controller,
+        "T": cfg.design.sample_time,
+        "Ti": cfg.design.inner_period,
+        "inner_ratio": cfg.design.inner_ratio,
+        "inner_method": INNER_METHOD,
+        # Pole placement: the outer law degenerates to c = r.
+        "N1": list(design.N1) if deadbeat else [1.0],
+        "N2": list(design.N2) if deadbeat else [0.0],
+        "Dc": list(design.Dc) if deadbeat else [1.0],
+        "K": list(design.K),
+        "Pv": design.Pv,
+        "Pp": design.Pp,
+        "u_max": cfg.limits.u_max,
+        "c_max": cfg.limits.c_max,
+        "config": cfg.to_dict(),
+        "derivation_hash": source_hash(),
+    }
+    json.dumps(spec, sort_keys=True, allow_nan=False)   # the seam is plain data, or fails here
+    return spec
+
+
+def spec_hash(spec: dict[str, Any]) -> str:
+    """SHA-256 of the spec's sorted JSON: equal hashes give byte-identical files."""
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
