@@ -20,8 +20,9 @@ run: setup
 	@for f in $(EXAMPLES); do \
 	  echo "== $$f"; \
 	  $(BIN)/symdesign design $$f || exit $$?; \
-	  $(BIN)/symdesign check $$f | tail -n 1 || exit $$?; \
+	  $(BIN)/symdesign check $$f || exit $$?; \
 	done
+	$(BIN)/symdesign regenerate
 
 test: setup
 	$(BIN)/python -m pytest

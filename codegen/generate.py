@@ -17,6 +17,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import platform
@@ -48,6 +49,7 @@ def parse_languages(text: str | Sequence[str]) -> tuple[str, ...]:
     return langs
 
 
+@functools.lru_cache(maxsize=1)
 def _versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
     for pkg in ("symdesign", "sympy", "numpy", "scipy", "control", "jinja2"):
@@ -60,8 +62,10 @@ def _versions() -> dict[str, str]:
 
 def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str], dict]:
     from symdesign.design import design
-    spec = controller_spec(design(cfg), name=check_name(name))
-    return render_files(spec, languages=languages), spec
+    check_name(name)
+    langs = parse_languages(tuple(languages))
+    spec = controller_spec(design(cfg), name=name)
+    return render_files(spec, languages=langs), spec
 
 
 def _entry(spec: dict[str, Any], files: dict[str, str], source: dict[str, Any]) -> dict[str, Any]:
@@ -91,11 +95,10 @@ def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
     """Design ``cfg``, render controller ``name`` and write it into ``out_dir``."""
     out = Path(out_dir)
     files, spec = _render(cfg, name, languages)
-    written = write_files(files, out)
     entries = _read_manifest(out)
     entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()})
-    write_atomic(out / MANIFEST, _manifest_text(entries))
-    return written
+    written = write_files({**files, MANIFEST: _manifest_text(entries)}, out)
+    return [p for p in written if p.name != MANIFEST]
 
 
 def plan(path: str | Path = PLAN) -> list[dict[str, Any]]:
@@ -135,12 +138,15 @@ def render_plan(path: str | Path = PLAN, *, languages: Iterable[str] = ("python"
 
 
 def regenerate(out_dir: str | Path = "generated", *, plan_path: str | Path = PLAN) -> list[Path]:
-    """Regenerate every controller of the plan into ``out_dir``; stale files are removed."""
+    """Regenerate every controller of the plan into ``out_dir``.
+
+    Files that the folder's previous manifest lists but the plan no longer produces
+    are removed; no other file is touched.
+    """
     out = Path(out_dir)
     files = render_plan(plan_path)
+    previous = {f for entry in _read_manifest(out).values() for f in entry.get("files", {})}
     written = write_files(files, out)
-    keep = set(files)
-    for old in out.iterdir():
-        if old.is_file() and old.suffix in {".py", ".c", ".h"} and old.name not in keep:
-            old.unlink()
+    for stale in sorted(previous - set(files)):
+        (out / stale).unlink(missing_ok=True)
     return written

@@ -135,6 +135,8 @@ def write_atomic(path: Path, text: str) -> bool:
 def write_files(files: dict[str, str], out_dir: Path) -> list[Path]:
     """Write rendered files into ``out_dir`` (which must exist and be writable)."""
     out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"output path {str(out_dir)!r} is a file, not a folder")
     if not out_dir.is_dir():
         raise ConfigError(f"output folder {str(out_dir)!r} does not exist; create it first")
     if not os.access(out_dir, os.W_OK):

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: daad426b842747ff98f2cb35dab9dbd45d9c9bbebf2651a8b1f45f08c3fefdc4.
+ * Derivation hash: e1e1010a262b0d75; spec hash: f02f1215da94d68b69b0b25d84685a29b1bc00f93f84e1862cc52b29f19e3586.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: daad426b842747ff98f2cb35dab9dbd45d9c9bbebf2651a8b1f45f08c3fefdc4.
+Derivation hash: e1e1010a262b0d75; spec hash: f02f1215da94d68b69b0b25d84685a29b1bc00f93f84e1862cc52b29f19e3586.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 97ccddb5fa746fe9731a66e5b0f0561bf9b0f5841a7ec2b7df27bf1ac3dc3b26.
+ * Derivation hash: e1e1010a262b0d75; spec hash: c6219bb47b38f8997342a7f94b493a54c07f21de5c8c643f2f5a22e8c000328b.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: 97ccddb5fa746fe9731a66e5b0f0561bf9b0f5841a7ec2b7df27bf1ac3dc3b26.
+Derivation hash: e1e1010a262b0d75; spec hash: c6219bb47b38f8997342a7f94b493a54c07f21de5c8c643f2f5a22e8c000328b.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 93805cb1ec20bd72606f1dedd641a907cb8e369384d06da0a282087939f980f3.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 2ad1a30d536b47c85e10469312c230430c250acd84e9931d46349eafff583186.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

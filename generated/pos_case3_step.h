@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 482534c8ef616e7762ad5499f9464dd12bc44b3c85be89db1f1e077271500c1f.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 1b7a6d49f467066bdb62b726e93817ee5700131bd82328b8c813c61f68bc9263.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

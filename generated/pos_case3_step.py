@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: 482534c8ef616e7762ad5499f9464dd12bc44b3c85be89db1f1e077271500c1f.
+Derivation hash: e1e1010a262b0d75; spec hash: 1b7a6d49f467066bdb62b726e93817ee5700131bd82328b8c813c61f68bc9263.
 
 Design parameters::
 
@@ -50,12 +50,12 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 0.9366513959494187
-    N2_0: float = -1.4908471497504556
-    N2_1: float = 0.03929879247804101
-    N2_2: float = 0.017855675157085842
-    Dc_1: float = 1.076967711244011
-    Dc_2: float = 0.2933763668207368
+    N1_0: float = 0.9366513959494186
+    N2_0: float = -1.4908471497504632
+    N2_1: float = 0.03929879247804129
+    N2_2: float = 0.01785567515708593
+    Dc_1: float = 1.0769677112440161
+    Dc_2: float = 0.2933763668207383
     K_0: float = 1.5091860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

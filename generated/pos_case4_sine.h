@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: b4cee874851c30ca1dd5bc32d545d26435376b543c39686d12f08c333859712f.
+ * Derivation hash: e1e1010a262b0d75; spec hash: fc304fcb63278569dd148b61f6d2cad3dc20372e6a14582acc04afde83396769.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: b4cee874851c30ca1dd5bc32d545d26435376b543c39686d12f08c333859712f.
+Derivation hash: e1e1010a262b0d75; spec hash: fc304fcb63278569dd148b61f6d2cad3dc20372e6a14582acc04afde83396769.
 
 Design parameters::
 
@@ -50,13 +50,13 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 2.264390384961661
-    N1_1: float = -1.2367727276249185
+    N1_0: float = 2.2643903849616627
+    N1_1: float = -1.236772727624919
     N2_0: float = 0.3600544076070692
-    N2_1: float = -0.023658064130217205
+    N2_1: float = -0.0236580641302172
     N2_2: float = -0.007632022405045438
-    Dc_1: float = -0.25806670885254884
-    Dc_2: float = -0.04260359526853032
+    Dc_1: float = -0.2580667088525487
+    Dc_2: float = -0.04260359526853031
     K_0: float = 0.9491860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

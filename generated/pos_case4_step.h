@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 7490817ee1f389c86b3c9edd4a93aefd7e40d606397912bde970c02325606d3a.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 87fc3d1d402267a2b5e6361f80f071e7bbec5ef431e89f56c3fe486c6379ce6e.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 8896ec72e972dd5f35463f3375883a3ca2b7f39ddd35d5ebc1c94297512c5861.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 97fbe73a454f9c8070f04d7161cee933f6e5fbb0fffdfbf78b19c3cc5ee4716f.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

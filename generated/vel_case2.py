@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: ede7f92c9fe9d57ed7ca2d8a74ef82cc580d023c7c2fafd3cb073b953e6d4a70.
+Derivation hash: e1e1010a262b0d75; spec hash: 07d3a85d9977a35453752986a42f57f53b0edc3be9638df2f47c6fd7858ed43d.
 
 Design parameters::
 

@@ -37,9 +37,9 @@
 
 static const double vel_case3_sine_N1_0 = 4.735678362761007;
 static const double vel_case3_sine_N1_1 = -2.6007547634343022;
-static const double vel_case3_sine_N2_0 = 0.978856820422232;
-static const double vel_case3_sine_N2_1 = -0.03444989267680669;
-static const double vel_case3_sine_Dc_1 = 0.1915973897898536;
+static const double vel_case3_sine_N2_0 = 0.9788568204222318;
+static const double vel_case3_sine_N2_1 = -0.03444989267680668;
+static const double vel_case3_sine_Dc_1 = 0.19159738978985355;
 static const double vel_case3_sine_K_0 = 0.9024;
 static const double vel_case3_sine_Pv = 50.975;
 static const double vel_case3_sine_Ti = 0.0005;

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 84b98ea1f27ee43b4ffa1c748a30236e65a833b1cc2d5fae75c47a7ae683727d.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 90ba19e000b273e352835f7ac317bde5c2beb3655bd169aa86439107e4edb547.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

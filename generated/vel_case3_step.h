@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: d48df1dfc06a9948eb53a08d6ce2bf3097f7228ca224305df3689ddd954c915d.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 82e7f78e18da38e29eeac3e3f8d8dc57f2a843df1f57b740be364eb057fbd711.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: d48df1dfc06a9948eb53a08d6ce2bf3097f7228ca224305df3689ddd954c915d.
+Derivation hash: e1e1010a262b0d75; spec hash: 82e7f78e18da38e29eeac3e3f8d8dc57f2a843df1f57b740be364eb057fbd711.
 
 Design parameters::
 
@@ -50,9 +50,9 @@ class Controller:
     U_MAX: float | None = None
     C_MAX: float | None = None
     N1_0: float = 2.1360043175352788
-    N2_0: float = 0.978856820422232
-    N2_1: float = -0.03444989267680669
-    Dc_1: float = 0.1915973897898536
+    N2_0: float = 0.9788568204222318
+    N2_1: float = -0.03444989267680668
+    Dc_1: float = 0.19159738978985355
     K_0: float = 0.9024
     Pv: float = 50.975
     Ti: float = 0.0005

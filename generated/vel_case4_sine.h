@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: 721a23b4c213647046fe1eeb892be4e2f96983fbbf7fdf64cf1469889b3217c6.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 7f9eca37fc771febcb248e024d7189e37cfa2178915262a9d0007fd5bd89639b.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

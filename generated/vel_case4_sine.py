@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: 721a23b4c213647046fe1eeb892be4e2f96983fbbf7fdf64cf1469889b3217c6.
+Derivation hash: e1e1010a262b0d75; spec hash: 7f9eca37fc771febcb248e024d7189e37cfa2178915262a9d0007fd5bd89639b.
 
 Design parameters::
 
@@ -51,9 +51,9 @@ class Controller:
     C_MAX: float | None = None
     N1_0: float = 4.735678362761007
     N1_1: float = -2.6007547634343022
-    N2_0: float = 0.978856820422232
-    N2_1: float = -0.03444989267680669
-    Dc_1: float = 0.1915973897898536
+    N2_0: float = 0.9788568204222318
+    N2_1: float = -0.03444989267680668
+    Dc_1: float = 0.19159738978985355
     K_0: float = 0.3423999999999999
     Pv: float = 50.975
     Ti: float = 0.0005

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 02cc131a60515aa0; spec hash: e01fcf7bb50c5b2c87e2c22a58d4a6bc7fb4db61787a7171ece46af980e0e0e2.
+ * Derivation hash: e1e1010a262b0d75; spec hash: 37cc16f4d808531eb4b70f6558c25ba3a74b8bc9afca9e7d53c4a47bc74c03df.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

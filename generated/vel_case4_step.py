@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 02cc131a60515aa0; spec hash: e01fcf7bb50c5b2c87e2c22a58d4a6bc7fb4db61787a7171ece46af980e0e0e2.
+Derivation hash: e1e1010a262b0d75; spec hash: 37cc16f4d808531eb4b70f6558c25ba3a74b8bc9afca9e7d53c4a47bc74c03df.
 
 Design parameters::
 
@@ -50,9 +50,9 @@ class Controller:
     U_MAX: float | None = None
     C_MAX: float | None = None
     N1_0: float = 2.1360043175352788
-    N2_0: float = 0.978856820422232
-    N2_1: float = -0.03444989267680669
-    Dc_1: float = 0.1915973897898536
+    N2_0: float = 0.9788568204222318
+    N2_1: float = -0.03444989267680668
+    Dc_1: float = 0.19159738978985355
     K_0: float = 0.3423999999999999
     Pv: float = 50.975
     Ti: float = 0.0005

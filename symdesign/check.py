@@ -30,7 +30,7 @@ from .twin import numeric_design
 __all__ = ["Difference", "Report", "compare", "relative_difference", "COMPARED"]
 
 COMPARED = ("zeta", "wn", "K", "target", "Tf.num", "Tf.den", "Np", "Dp", "Nr", "Dr",
-            "N1", "Q1", "N2", "Dc")
+            "N1", "Q1", "N2", "Dc", "controllable", "observable")
 _DEADBEAT = ("N1", "Q1", "N2", "Dc")
 _EPS_FACTOR = 1e-14
 

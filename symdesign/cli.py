@@ -170,9 +170,9 @@ def _cmd_check(args) -> int:
     if args.json:
         print(json.dumps(_clean(rep.to_dict()), indent=2, sort_keys=True))
     else:
-        print(f"{'quantity':<8} {'rel. difference':>16} {'tolerance':>10}")
+        print(f"{'quantity':<12} {'rel. difference':>16} {'tolerance':>10}")
         for d in rep.differences:
-            print(f"{d.quantity:<8} {d.difference:>16.3e} {d.tolerance:>10.1e}  {'ok' if d.ok else 'FAIL'}")
+            print(f"{d.quantity:<12} {d.difference:>16.3e} {d.tolerance:>10.1e}  {'ok' if d.ok else 'FAIL'}")
         print(("agree" if rep.ok else "DISAGREE") + f": largest relative difference {rep.worst:.3e}")
     return EXIT_OK if rep.ok else EXIT_CHECK_FAILED
 

@@ -177,6 +177,9 @@ def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict
     for key in ("Np", "Dp", "Nr", "Dr"):
         lines.append(f"        '{key}': {lst(quantities[key])},")
     lines.append(f"        'ctrb_det': {ctrb}, 'obsv_det': {obsv},")
+    for mat in ("A", "B", "C", "D"):
+        rows = ", ".join(lst(list(facts[mat].row(i))) for i in range(facts[mat].rows))
+        lines.append(f"        '{mat}': [{rows}],")
     lines.append("    }")
     lines.append("")
     lines.append("def outer(Np, Dp, Dr):")

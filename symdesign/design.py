@@ -66,6 +66,10 @@ class Design:
     Dc: list[float] | None
     controllable: bool
     observable: bool
+    A: list[list[float]] = field(default_factory=list)
+    B: list[list[float]] = field(default_factory=list)
+    C: list[list[float]] = field(default_factory=list)
+    D: list[list[float]] = field(default_factory=list)
     tuning: dict[str, Any] | None = None
     achieved: dict[str, float] = field(default_factory=dict)
     sylvester_condition: dict[str, float] = field(default_factory=dict)
@@ -109,11 +113,7 @@ class Design:
     def statespace(self):
         """The linearized design model ``(A, B, C, D)`` as a :class:`control.StateSpace`."""
         import control
-        J, Fc, Fv = self.config.plant.J, self.config.plant.Fc, self.config.plant.Fv
-        Fm = Fv + (Fc * self.config.design.lam if self.config.design.friction == "tanh" else 0.0)
-        if self.config.design.loop == "velocity":
-            return control.ss([[-Fm / J]], [[1 / J]], [[1.0]], [[0.0]])
-        return control.ss([[0.0, 1.0], [0.0, -Fm / J]], [[0.0], [1 / J]], [[1.0, 0.0]], [[0.0]])
+        return control.ss(self.A, self.B, self.C, self.D)
 
     def outer_loop(self):
         """The sampled closed loop ``y/r = Np N1`` (deadbeat) as a discrete transfer function."""
@@ -220,4 +220,5 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
         controllable=bool(np.isfinite(out["ctrb_det"]) and float(out["ctrb_det"]) != 0.0),
         observable=bool(np.isfinite(out["obsv_det"]) and float(out["obsv_det"]) != 0.0),
         tuning=tune, achieved=achieved, sylvester_condition=cond,
+        **{m: [_floats(row) for row in out[m]] for m in ("A", "B", "C", "D")},
     )

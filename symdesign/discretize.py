@@ -2,7 +2,7 @@
 
 For ``Tf(s) = b0 / (s^n + a_{n-1} s^{n-1} + ... + a0)``, ``n = 2`` or ``3``, the
 companion realization ``(A, B, C)`` is sampled as ``Ad = e^{AT}``,
-``Bd = A^{-1} (Ad - I) B``; then ``Dp(q) = det(I - q Ad)`` and
+``Bd = int_0^T e^{As} ds B``; then ``Dp(q) = det(I - q Ad)`` and
 ``Np(q) = sum_k n_k q^k`` with ``n_k = sum_j d_j h_{k-j}`` from the Markov parameters
 ``h_k = C Ad^{k-1} Bd``.
 
@@ -19,6 +19,10 @@ companion realization ``(A, B, C)`` is sampled as ``Ad = e^{AT}``,
   ``G = T^2 e^{mT} expdd3((p - m) T, Delta T^2)`` is the divided difference of ``exp``
   over the three poles — entire, so it holds when poles coincide.
 
+``Bd`` is written the same way, with divided differences that include the node 0
+(``Bd_1 = b0 T^n exp[0, poles]``), since ``A^{-1} (Ad - I) B`` loses digits to
+cancellation when the sample time is short against the poles.
+
 Examples
 --------
 >>> import sympy as sp
@@ -33,7 +37,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .definitions import Definitions
-from .expfuncs import cubicroot, coshsqrt, expdd3, sinhcsqrt
+from .expfuncs import cubicroot, coshsqrt, expdd3, expdd4, sinhcsqrt
 
 __all__ = ["zoh", "companion"]
 
@@ -49,7 +53,14 @@ def companion(den: list[sp.Expr]) -> sp.Matrix:
     return A
 
 
-def _expm_companion(den: list[sp.Expr], T: sp.Expr, defs: Definitions) -> sp.Matrix:
+def _sampled_companion(den: list[sp.Expr], b0: sp.Expr, T: sp.Expr, defs: Definitions
+                       ) -> tuple[sp.Matrix, list[sp.Expr]]:
+    """``e^{AT}`` and ``Bd = int_0^T e^{As} ds B`` of the companion realization.
+
+    ``Bd`` is written with divided differences of ``exp`` that include the node 0
+    (``Bd_1 = b0 T^n exp[0, poles]``), not as ``A^{-1} (e^{AT} - I) B``, whose
+    subtraction loses about ``n log10(1/(|p| T))`` digits at short sample times.
+    """
     A = companion(den)
     n = len(den)
     eye = sp.eye(n)
@@ -60,7 +71,10 @@ def _expm_companion(den: list[sp.Expr], T: sp.Expr, defs: Definitions) -> sp.Mat
         E = defs.add("Em", sp.exp(m * T))
         C = defs.add("Ch", coshsqrt(delta * T**2))
         S = defs.add("Sh", T * sinhcsqrt(delta * T**2))
-        return E * ((C - m * S) * eye + S * A)
+        Ad = E * ((C - m * S) * eye + S * A)
+        # Bd = b0 [exp[0, mu1, mu2], exp[mu1, mu2]] with T scaling.
+        Bd = [b0 * T**2 * E * expdd3(-m * T, delta * T**2), b0 * E * S]
+        return Ad, Bd
     if n == 3:
         a2, a1, a0 = den
         p = defs.add("p", cubicroot(a2, a1, a0))
@@ -72,7 +86,11 @@ def _expm_companion(den: list[sp.Expr], T: sp.Expr, defs: Definitions) -> sp.Mat
         C = defs.add("Ch", coshsqrt(delta * T**2))
         S = defs.add("Sh", T * sinhcsqrt(delta * T**2))
         G = defs.add("G", T**2 * E * expdd3((p - m) * T, delta * T**2))
-        return E * ((C - m * S) * eye + S * A) + G * (A * A + c1 * A + c0 * eye)
+        Ad = E * ((C - m * S) * eye + S * A) + G * (A * A + c1 * A + c0 * eye)
+        # Bd = b0 [T^3 exp[0, p, mu1, mu2], G, E S + p G] (Newton form of int e^{As} ds).
+        Bd = [b0 * T**3 * E * expdd4(-m * T, (p - m) * T, delta * T**2), b0 * G,
+              b0 * (E * S + p * G)]
+        return Ad, Bd
     raise ValueError(f"closed-form ZOH is derived for orders 2 and 3, not {n}")
 
 
@@ -98,18 +116,13 @@ def zoh(b0: sp.Expr, den: list[sp.Expr], T: sp.Expr
     """
     n = len(den)
     defs = Definitions()
-    A = companion(den)
-    B = sp.zeros(n, 1)
-    B[n - 1] = b0
     Cm = sp.zeros(1, n)
     Cm[0] = 1
-    Ad_expr = _expm_companion(den, T, defs)
+    Ad_expr, Bd_expr = _sampled_companion(den, b0, T, defs)
     Ad = sp.zeros(n, n)
     for i in range(n):
         for j in range(n):
             Ad[i, j] = defs.add(f"Ad_{i + 1}{j + 1}", sp.expand(Ad_expr[i, j]))
-    # Only the last column of Ad - I enters, since B = b0 e_n.
-    Bd_expr = A.inv() * ((Ad - sp.eye(n)) * B)
     Bd = [defs.add(f"Bd_{i + 1}", sp.expand(Bd_expr[i])) for i in range(n)]
     Bd_vec = sp.Matrix(Bd)
     qs = sp.Symbol("q")

@@ -14,6 +14,10 @@ poles (DESIGN.md §4):
     divided difference of ``exp`` at the nodes ``x, sqrt(w), -sqrt(w)``.  Entire in
     ``(x, w)``: the quotient's 0/0 at ``x**2 = w`` (a pole of the cubic meeting one of
     the quadratic factor's) is removable.
+``expdd4(xa, xb, w)``
+    ``(expdd3(xa, w) - expdd3(xb, w)) / (xa - xb)``: the third divided difference of
+    ``exp`` at ``xa, xb, sqrt(w), -sqrt(w)``, entire; it gives the ZOH input matrix
+    without the cancellation of ``A^{-1} (e^{AT} - I)`` at short sample times.
 ``cubicroot(a2, a1, a0)``
     A real root of ``s**3 + a2 s**2 + a1 s + a0`` (Cardano when one root is real, the
     trigonometric form when all three are).
@@ -41,7 +45,7 @@ import math
 import numpy as np
 import sympy as sp
 
-__all__ = ["coshsqrt", "sinhcsqrt", "expdd3", "cubicroot", "NUMERIC", "to_elementary"]
+__all__ = ["coshsqrt", "sinhcsqrt", "expdd3", "expdd4", "cubicroot", "NUMERIC", "to_elementary"]
 
 
 class coshsqrt(sp.Function):
@@ -94,6 +98,19 @@ class expdd3(sp.Function):
     def _latex(self, printer):
         x, w = (printer._print(a) for a in self.args)
         return r"\operatorname{exp}\left[%s, \pm\sqrt{%s}\right]" % (x, w)
+
+
+class expdd4(sp.Function):
+    """Third divided difference of ``exp`` at ``xa, xb, sqrt(w), -sqrt(w)``; entire."""
+
+    nargs = 3
+
+    def _eval_rewrite_as_elementary(self, xa, xb, w, **kwargs):
+        return (expdd3(xa, w).rewrite("elementary") - expdd3(xb, w).rewrite("elementary")) / (xa - xb)
+
+    def _latex(self, printer):
+        xa, xb, w = (printer._print(a) for a in self.args)
+        return r"\operatorname{exp}\left[%s, %s, \pm\sqrt{%s}\right]" % (xa, xb, w)
 
 
 class cubicroot(sp.Function):
@@ -184,6 +201,62 @@ def _expdd3_num(x, w):
     return out
 
 
+_SERIES4_TERMS = 90
+_INV_FACT4 = np.array([1.0 / math.factorial(k + 3) for k in range(_SERIES4_TERMS)])
+
+
+def _expdd4_series(xa, xb, w):
+    """exp[xa, xb, y, -y] = e^c sum_k h_k(nodes - c)/(k+3)!, c the nodes' mean.
+
+    h_k obeys h_k = e1 h_{k-1} - e2 h_{k-2} + e3 h_{k-3} - e4 h_{k-4}, with e_i the
+    elementary symmetric polynomials of the shifted nodes, all real.
+    """
+    c = (xa + xb) / 4.0
+    a, b = xa - c, xb - c
+    sA, pA = a + b, a * b
+    s2, p2 = -2.0 * c, c * c - w          # the pair y - c, -y - c
+    e1, e2 = sA + s2, pA + p2 + sA * s2
+    e3, e4 = sA * p2 + pA * s2, pA * p2
+    h = [np.ones_like(xa), e1.copy()]
+    h.append(e1 * h[1] - e2 * h[0])
+    h.append(e1 * h[2] - e2 * h[1] + e3 * h[0])
+    total = sum(h[k] * _INV_FACT4[k] for k in range(4))
+    hm4, hm3, hm2, hm1 = h
+    for k in range(4, _SERIES4_TERMS):
+        hk = e1 * hm1 - e2 * hm2 + e3 * hm3 - e4 * hm4
+        total = total + hk * _INV_FACT4[k]
+        hm4, hm3, hm2, hm1 = hm3, hm2, hm1, hk
+    return np.exp(c) * total
+
+
+def _expdd4_num(xa, xb, w):
+    xa, xb, w = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (xa, xb, w)))
+    c = (xa + xb) / 4.0
+    y = np.sqrt(np.abs(w))
+    spread = np.maximum.reduce([np.abs(xa - c), np.abs(xb - c), np.abs(c) + y])
+    small = spread <= 8.0
+    with np.errstate(all="ignore"):
+        diff = np.where(xa == xb, 1.0, xa - xb)
+        quotient = (_expdd3_num(xa, w) - _expdd3_num(xb, w)) / diff
+        # xa close to xb, far from +-y: (g(y) - g(-y)) / (2y) with g(z) = exp[xa, xb, z],
+        # g(z) = (exp[xa, xb] - exp[xb, z]) / (xa - z); complex where w < 0.
+        yc = np.sqrt(w.astype(complex))
+        yc = np.where(yc == 0, 1.0, yc)
+        e_ab = np.exp(xb) * _phi1(xa - xb)
+
+        def g(z):
+            d = xb - z
+            e_bz = np.exp(z) * np.where(d == 0, 1.0, np.expm1(d) / np.where(d == 0, 1.0, d))
+            return (e_ab - e_bz) / (xa - z)
+
+        paired = ((g(yc) - g(-yc)) / (2.0 * yc)).real
+        series = _expdd4_series(np.where(small, xa, 0.0), np.where(small, xb, 0.0),
+                                np.where(small, w, 0.0))
+    close_pair = np.abs(xa - xb) < 0.25 * spread
+    out = np.where(close_pair, paired, quotient)
+    return np.where(small, series, out)
+
+
 def _cubicroot_num(a2, a1, a0):
     a2, a1, a0 = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (a2, a1, a0)))
     P = a1 - a2 * a2 / 3.0
@@ -216,9 +289,10 @@ NUMERIC = {
     "coshsqrt": _coshsqrt_num,
     "sinhcsqrt": _sinhcsqrt_num,
     "expdd3": _expdd3_num,
+    "expdd4": _expdd4_num,
     "cubicroot": _cubicroot_num,
 }
 
 #: The SymPy classes, by name, for parsing stored closed forms back.
 SYMPY_FUNCTIONS = {"coshsqrt": coshsqrt, "sinhcsqrt": sinhcsqrt, "expdd3": expdd3,
-                   "cubicroot": cubicroot}
+                   "expdd4": expdd4, "cubicroot": cubicroot}

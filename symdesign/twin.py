@@ -273,13 +273,20 @@ def _zoh_q(sys: control.StateSpace, T: float) -> tuple[np.ndarray, np.ndarray]:
     """
     n = sys.nstates
     sysd = control.sample_system(sys, T, method="zoh")
-    num, den = _tf_arrays(sysd)
-    # Polynomials in z, descending; pad to degree n and divide by z^n.
-    num = np.concatenate([np.zeros(n + 1 - len(num)), num])
-    den = np.concatenate([np.zeros(n + 1 - len(den)), den])
-    Np = num / den[0]
-    Dp = den / den[0]
-    Np[0] = 0.0
+    Ad, Bd, Cd = (np.asarray(M, dtype=float) for M in (sysd.A, sysd.B, sysd.C))
+    # Dp = det(I - q Ad): the characteristic polynomial of Ad, coefficients from its
+    # eigenvalues.  Np from the Markov parameters h_k = C Ad^(k-1) Bd, n_k =
+    # sum_j d_j h_(k-j): converting the sampled state space with ss2tf would form
+    # Np as a difference of two characteristic polynomials, which cancels when T
+    # is short against the poles.
+    Dp = np.real(np.poly(np.linalg.eigvals(Ad)))
+    h, x = [], Bd
+    for _ in range(n):
+        h.append(float((Cd @ x)[0, 0]))
+        x = Ad @ x
+    Np = np.zeros(n + 1)
+    for k in range(1, n + 1):
+        Np[k] = sum(Dp[j] * h[k - 1 - j] for j in range(k))
     Dp[0] = 1.0
     return Np, Dp
 
