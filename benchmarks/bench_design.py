@@ -77,7 +77,7 @@ def _worker(mode: str, config_path: str | None) -> None:
     import symdesign  # noqa: F401  (what a user of the API imports)
     from symdesign import config as sconfig
     from symdesign import derivation as sderivation
-    sdesign = importlib.import_module("symdesign.design")   # the name `design` is the function
+    sdesign = importlib.import_module("symdesign.evaluate")
     import_time = t() - t0
     loaded = [m for m in ("sympy", "scipy.signal", "control") if m in sys.modules]
 
@@ -216,7 +216,7 @@ def measure_warm(loop: str, repeat: int, cache: Path) -> dict:
     os.environ["SYMDESIGN_CACHE_DIR"] = str(cache)
     from symdesign import derivation as sderivation
     from symdesign import tuning, twin
-    sdesign = importlib.import_module("symdesign.design")
+    sdesign = importlib.import_module("symdesign.evaluate")
     base, cfgs = perturbed_configs(loop, repeat)
     der = sderivation.derive(base.structure())
     # Warm-up (excluded): compiles the printed evaluator, fills lazy imports.

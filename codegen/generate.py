@@ -61,7 +61,7 @@ def _versions() -> dict[str, str]:
 
 
 def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str], dict]:
-    from symdesign.design import design
+    from symdesign.evaluate import design
     check_name(name)
     langs = parse_languages(tuple(languages))
     spec = controller_spec(design(cfg), name=name)

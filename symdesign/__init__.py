@@ -2,7 +2,7 @@
 
 The pipeline: a :class:`~symdesign.config.Config` (plant, specs, structural
 choices) -> :func:`~symdesign.derivation.derive` (SymPy closed forms, cached by
-structure) -> :func:`~symdesign.design.design` (numbers, from the closed forms) ->
+structure) -> :func:`~symdesign.evaluate.design` (numbers, from the closed forms) ->
 python-control objects, JSON, generated code.  :func:`~symdesign.twin.numeric_design`
 is the independent numeric design the closed forms are checked against.
 
@@ -17,7 +17,7 @@ Examples
 
 from .config import Config, Structure, config_from_dict, load_config
 from .derivation import Derivation, derive
-from .design import Design, design
+from .evaluate import Design, design
 from .errors import (ConfigError, DegreeError, NotCoprimeError, ParameterError,
                      SymdesignError)
 

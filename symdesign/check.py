@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .config import Config
-from .design import Design, design
+from .evaluate import Design, design
 from .twin import numeric_design
 
 __all__ = ["Difference", "Report", "compare", "relative_difference", "COMPARED"]

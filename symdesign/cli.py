@@ -93,7 +93,7 @@ def _fmt_poly(c: list[float] | None) -> str:
 
 
 def _cmd_design(args) -> int:
-    from .design import design
+    from .evaluate import design
     cfg = load_config(args.config, args.overrides)
     d = design(cfg)
     if args.json:

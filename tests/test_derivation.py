@@ -10,7 +10,7 @@ import sympy as sp
 from symdesign import derivation as dv
 from symdesign.config import Structure, load_config
 from symdesign.deadbeat import deadbeat_polynomials
-from symdesign.design import design
+from symdesign.evaluate import design
 from symdesign.symbols import PRIMARY
 
 STRUCTURES = [Structure(loop, fr, method, "deadbeat", model, ref)

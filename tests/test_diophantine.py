@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 from symdesign import diophantine
-from symdesign.design import _check_coprime
+from symdesign.evaluate import _check_coprime
 from symdesign.errors import DegreeError, NotCoprimeError
 
 q = sp.Symbol("q")

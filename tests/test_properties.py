@@ -3,7 +3,7 @@
 What is checked (DESIGN.md sections 2-6):
 
 * ``test_closed_forms_agree_with_twin`` -- over a wide parameter space (below) the
-  design from the closed forms (:func:`symdesign.design.design`) and the numeric twin
+  design from the closed forms (:func:`symdesign.evaluate.design`) and the numeric twin
   (:func:`symdesign.twin.numeric_design`) agree, normwise relative
   (:func:`symdesign.check.relative_difference`), to ``1e-9`` in ``zeta, wn, K,
   target, Tf num/den, Np, Dp, Nr, Dr``, and in the deadbeat polynomials ``N1, Q1, N2,
@@ -69,7 +69,7 @@ from hypothesis import strategies as st
 from symdesign.check import relative_difference
 from symdesign.config import Config, Structure, config_from_dict
 from symdesign.derivation import derive
-from symdesign.design import COND_LIMIT, Design, design
+from symdesign.evaluate import COND_LIMIT, Design, design
 from symdesign.errors import DegreeError, NotCoprimeError, ParameterError
 from symdesign.twin import numeric_design
 

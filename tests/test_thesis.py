@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from symdesign import load_config
-from symdesign.design import design
+from symdesign.evaluate import design
 from symdesign.specs import ITAE_COEFFICIENTS, damping_ratio, natural_frequency
 
 EX = "examples"
