@@ -74,6 +74,7 @@ def _worker(mode: str, config_path: str | None) -> None:
         return
     t0 = t()
     import importlib
+
     import symdesign  # noqa: F401  (what a user of the API imports)
     from symdesign import config as sconfig
     from symdesign import derivation as sderivation

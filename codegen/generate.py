@@ -22,14 +22,15 @@ import hashlib
 import json
 import platform
 import tomllib
+from collections.abc import Iterable, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 from symdesign.config import Config, load_config
 from symdesign.errors import ConfigError
 
-from .render import LANGUAGES, render_files, write_atomic, write_files
+from .render import LANGUAGES, render_files, write_files
 from .spec import check_name, controller_spec, spec_hash
 
 __all__ = ["generate", "regenerate", "plan", "render_plan", "MANIFEST", "PLAN", "parse_languages"]

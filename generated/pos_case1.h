@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: f02f1215da94d68b69b0b25d84685a29b1bc00f93f84e1862cc52b29f19e3586.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 0799da89f49c1231921d5427230f0285baa5666bcb2694e5780d6e6984e8efeb.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

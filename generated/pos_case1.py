@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e1e1010a262b0d75; spec hash: f02f1215da94d68b69b0b25d84685a29b1bc00f93f84e1862cc52b29f19e3586.
+Derivation hash: 2a328182dbbc687a; spec hash: 0799da89f49c1231921d5427230f0285baa5666bcb2694e5780d6e6984e8efeb.
 
 Design parameters::
 

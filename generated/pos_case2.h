@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: c6219bb47b38f8997342a7f94b493a54c07f21de5c8c643f2f5a22e8c000328b.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 27b02fa53e9f8fc55439eeeda2fc78f6ef05079b203dbba4ff549b2c63462f3e.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

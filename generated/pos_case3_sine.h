@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 2ad1a30d536b47c85e10469312c230430c250acd84e9931d46349eafff583186.
+ * Derivation hash: 2a328182dbbc687a; spec hash: b65bdd13cb8aa98228657de16c0f8d15b5d5713c51b1d17f76df3328656e113c.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e1e1010a262b0d75; spec hash: 1b7a6d49f467066bdb62b726e93817ee5700131bd82328b8c813c61f68bc9263.
+Derivation hash: 2a328182dbbc687a; spec hash: 8bfc30ba27346e749f6c468132a0a13d0b0a90e893c36d6d3eac9d3002f4efeb.
 
 Design parameters::
 

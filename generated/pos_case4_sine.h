@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: fc304fcb63278569dd148b61f6d2cad3dc20372e6a14582acc04afde83396769.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 91fd8ed1d91babcb1c1aa4c347b9cd997edfa5113f8c7a29be0429288ad3cac3.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 87fc3d1d402267a2b5e6361f80f071e7bbec5ef431e89f56c3fe486c6379ce6e.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 50c524bda2d6c2df92532e54c02430ec62a11adadad1769c5c98e711f9e15d96.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e1e1010a262b0d75; spec hash: 87fc3d1d402267a2b5e6361f80f071e7bbec5ef431e89f56c3fe486c6379ce6e.
+Derivation hash: 2a328182dbbc687a; spec hash: 50c524bda2d6c2df92532e54c02430ec62a11adadad1769c5c98e711f9e15d96.
 
 Design parameters::
 

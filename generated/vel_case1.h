@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 97fbe73a454f9c8070f04d7161cee933f6e5fbb0fffdfbf78b19c3cc5ee4716f.
+ * Derivation hash: 2a328182dbbc687a; spec hash: f5ab69378060a38e36508f9cdd857595942386a716ad3164ab2a71203a4af64a.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

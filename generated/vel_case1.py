@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e1e1010a262b0d75; spec hash: 97fbe73a454f9c8070f04d7161cee933f6e5fbb0fffdfbf78b19c3cc5ee4716f.
+Derivation hash: 2a328182dbbc687a; spec hash: f5ab69378060a38e36508f9cdd857595942386a716ad3164ab2a71203a4af64a.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 07d3a85d9977a35453752986a42f57f53b0edc3be9638df2f47c6fd7858ed43d.
+ * Derivation hash: 2a328182dbbc687a; spec hash: b675943f68d76da5aa727424aebfe066895cc3a63feb6c04f15a98fe4520ec66.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 90ba19e000b273e352835f7ac317bde5c2beb3655bd169aa86439107e4edb547.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 246cdf9b8cc4c407be18c70db82ae53a9879b55ab92ad33454f02ba222ba4d50.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

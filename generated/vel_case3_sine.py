@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e1e1010a262b0d75; spec hash: 90ba19e000b273e352835f7ac317bde5c2beb3655bd169aa86439107e4edb547.
+Derivation hash: 2a328182dbbc687a; spec hash: 246cdf9b8cc4c407be18c70db82ae53a9879b55ab92ad33454f02ba222ba4d50.
 
 Design parameters::
 
@@ -49,11 +49,11 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 4.735678362761007
-    N1_1: float = -2.6007547634343022
+    N1_0: float = 4.735678362761004
+    N1_1: float = -2.6007547634343005
     N2_0: float = 0.9788568204222318
-    N2_1: float = -0.03444989267680668
-    Dc_1: float = 0.19159738978985355
+    N2_1: float = -0.034449892676806676
+    Dc_1: float = 0.19159738978985352
     K_0: float = 0.9024
     Pv: float = 50.975
     Ti: float = 0.0005

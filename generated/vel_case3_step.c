@@ -35,10 +35,10 @@
  */
 #include "vel_case3_step.h"
 
-static const double vel_case3_step_N1_0 = 2.1360043175352788;
+static const double vel_case3_step_N1_0 = 2.136004317535278;
 static const double vel_case3_step_N2_0 = 0.9788568204222318;
-static const double vel_case3_step_N2_1 = -0.03444989267680668;
-static const double vel_case3_step_Dc_1 = 0.19159738978985355;
+static const double vel_case3_step_N2_1 = -0.034449892676806676;
+static const double vel_case3_step_Dc_1 = 0.19159738978985352;
 static const double vel_case3_step_K_0 = 0.9024;
 static const double vel_case3_step_Pv = 50.975;
 static const double vel_case3_step_Ti = 0.0005;

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 82e7f78e18da38e29eeac3e3f8d8dc57f2a843df1f57b740be364eb057fbd711.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 90a3ff9882c60d37c65681e914e6e10a81781f14564fe904612979da591b9547.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e1e1010a262b0d75; spec hash: 82e7f78e18da38e29eeac3e3f8d8dc57f2a843df1f57b740be364eb057fbd711.
+Derivation hash: 2a328182dbbc687a; spec hash: 90a3ff9882c60d37c65681e914e6e10a81781f14564fe904612979da591b9547.
 
 Design parameters::
 
@@ -49,10 +49,10 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 2.1360043175352788
+    N1_0: float = 2.136004317535278
     N2_0: float = 0.9788568204222318
-    N2_1: float = -0.03444989267680668
-    Dc_1: float = 0.19159738978985355
+    N2_1: float = -0.034449892676806676
+    Dc_1: float = 0.19159738978985352
     K_0: float = 0.9024
     Pv: float = 50.975
     Ti: float = 0.0005

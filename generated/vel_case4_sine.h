@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 7f9eca37fc771febcb248e024d7189e37cfa2178915262a9d0007fd5bd89639b.
+ * Derivation hash: 2a328182dbbc687a; spec hash: d02aa2cb5e15a48dbb8ca874eb1cfd2346aad99f610f7b6783b0ad1ec2ab0532.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

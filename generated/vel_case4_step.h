@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e1e1010a262b0d75; spec hash: 37cc16f4d808531eb4b70f6558c25ba3a74b8bc9afca9e7d53c4a47bc74c03df.
+ * Derivation hash: 2a328182dbbc687a; spec hash: 566281f8b3906cc9e5245468328f8ce1b463ae95db8e5366fe864480d8762d00.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -17,9 +17,8 @@ Examples
 
 from .config import Config, Structure, config_from_dict, load_config
 from .derivation import Derivation, derive
+from .errors import ConfigError, DegreeError, NotCoprimeError, ParameterError, SymdesignError
 from .evaluate import Design, design
-from .errors import (ConfigError, DegreeError, NotCoprimeError, ParameterError,
-                     SymdesignError)
 
 __version__ = "0.1.0"
 

@@ -20,7 +20,8 @@ import argparse
 import json
 import math
 import sys
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from .config import load_config
 from .errors import SymdesignError

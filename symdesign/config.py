@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from .errors import ConfigError, ParameterError
 
@@ -173,7 +174,7 @@ class Config:
         return {"plant": clean(self.plant), "design": clean(self.design),
                 "reference": clean(self.reference), "limits": clean(self.limits)}
 
-    def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> "Config":
+    def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
         """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed."""
         d = self.design
         return replace(self, design=replace(d, Pv=d.Pv if Pv is None else Pv,

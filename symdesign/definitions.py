@@ -65,7 +65,7 @@ class Definitions:
         """``expr`` with every intermediate replaced by its primary-symbol form."""
         return sp.sympify(expr).xreplace(self.substitutions())
 
-    def extend(self, other: "Definitions") -> None:
+    def extend(self, other: Definitions) -> None:
         """Append the definitions of ``other`` (names must not clash)."""
         for sym, expr in other.items:
             if any(s.name == sym.name for s, _ in self.items):

@@ -31,21 +31,21 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
-from . import deadbeat, friction, loops, placement, reference, specs, statespace
+from . import deadbeat, loops, placement, reference, specs, statespace
 from .config import Structure
 from .definitions import Definitions
 from .discretize import zoh
 from .expfuncs import NUMERIC, SYMPY_FUNCTIONS, to_elementary
 from .symbols import PRIMARY, T, primary_locals
-from .symbols import PO, Ts  # noqa: F401  (documented free symbols)
 
 __all__ = ["Derivation", "derive", "cache_dir", "source_hash", "QUANTITIES", "ARGUMENTS"]
 

@@ -20,7 +20,7 @@ Examples
 from __future__ import annotations
 
 import random
-from typing import Sequence
+from collections.abc import Sequence
 
 import sympy as sp
 

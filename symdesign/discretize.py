@@ -37,7 +37,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .definitions import Definitions
-from .expfuncs import cubicroot, coshsqrt, expdd3, expdd4, sinhcsqrt
+from .expfuncs import coshsqrt, cubicroot, expdd3, expdd4, sinhcsqrt
 
 __all__ = ["zoh", "companion"]
 

@@ -22,6 +22,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -70,8 +71,25 @@ class Design:
     B: list[list[float]] = field(default_factory=list)
     C: list[list[float]] = field(default_factory=list)
     D: list[list[float]] = field(default_factory=list)
+    _derivation: Derivation | None = field(default=None, repr=False, compare=False)
+    _numbers: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
+
+    @functools.cached_property
+    def achieved(self) -> dict[str, float]:
+        """What the design achieves (measured, not assumed): the 2 % settling time and
+        percent overshoot of ``Tf``'s step response, and of the pole placement alone.
+
+        Computed on first access from the closed forms (exact step samples).
+        """
+        ts, po = tuning.tf_step_metrics(self._derivation, self._numbers)
+        if self.config.design.loop == "velocity":
+            placement_ts, placement_po = float(np.log(1.0 / tuning.BAND) / self.wn), 0.0
+        else:
+            placement_ts, placement_po = tuning.second_order_step_metrics(self.target[1],
+                                                                          self.target[2])
+        return {"settling_time": float(ts), "overshoot": float(po),
+                "placement_settling_time": placement_ts, "placement_overshoot": placement_po}
     tuning: dict[str, Any] | None = None
-    achieved: dict[str, float] = field(default_factory=dict)
     sylvester_condition: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -202,16 +220,8 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
         cond["feedback"] = _check_coprime(Np, Dp, "Np N2 + Dp Dc = 1", dsg.feedback_degrees)
         outer = der.evaluate_outer(Np, Dp, Dr)
         N1, Q1, N2, Dc = (_floats(outer[k]) for k in ("N1", "Q1", "N2", "Dc"))
-    ts, po = tuning.tf_step_metrics(der, numbers)
     zeta = None if out["zeta"] is None else float(out["zeta"])
     wn = float(out["wn"])
-    if dsg.loop == "velocity":
-        placement_ts, placement_po = float(np.log(1.0 / tuning.BAND) / wn), 0.0
-    else:
-        target = _floats(out["target"])
-        placement_ts, placement_po = tuning.second_order_step_metrics(target[1], target[2])
-    achieved = {"settling_time": float(ts), "overshoot": float(po),
-                "placement_settling_time": placement_ts, "placement_overshoot": placement_po}
     return Design(
         config=cfg, zeta=zeta, wn=wn, K=_floats(out["K"]), Pv=float(numbers["Pv"]),
         Pp=float(numbers["Pp"]) if dsg.loop == "position" else None,
@@ -219,6 +229,6 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
         Np=Np, Dp=Dp, Nr=Nr, Dr=Dr, N1=N1, Q1=Q1, N2=N2, Dc=Dc,
         controllable=bool(np.isfinite(out["ctrb_det"]) and float(out["ctrb_det"]) != 0.0),
         observable=bool(np.isfinite(out["obsv_det"]) and float(out["obsv_det"]) != 0.0),
-        tuning=tune, achieved=achieved, sylvester_condition=cond,
+        tuning=tune, sylvester_condition=cond, _derivation=der, _numbers=numbers,
         **{m: [_floats(row) for row in out[m]] for m in ("A", "B", "C", "D")},
     )

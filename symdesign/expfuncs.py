@@ -158,8 +158,19 @@ def _sinhcsqrt_num(w):
     return np.where(r == 0, 1.0, val)
 
 
-_SERIES_TERMS = 40
+_SERIES_TERMS = 70
 _INV_FACT = np.array([1.0 / math.factorial(k + 2) for k in range(_SERIES_TERMS)])
+
+
+def _terms(radius: float, offset: int, cap: int) -> int:
+    """How many series terms make ``(k+1) radius^k / (k+offset)!`` negligible (< 1e-18)."""
+    k, term = 1, 1.0
+    while k < cap:
+        term *= radius / (k + offset)
+        if (k + 1) * term < 1e-18:
+            return k + 1
+        k += 1
+    return cap
 
 
 def _expdd3_series(x, w):
@@ -168,7 +179,8 @@ def _expdd3_series(x, w):
     h = np.ones_like(x)
     wpow = np.ones_like(x)
     total = h * _INV_FACT[0]
-    for k in range(1, _SERIES_TERMS):
+    radius = float(np.max(np.maximum(np.abs(x), np.sqrt(np.abs(w))), initial=0.0))
+    for k in range(1, _terms(radius, 2, _SERIES_TERMS)):
         h = x * h
         if k % 2 == 0:
             wpow = wpow * w
@@ -187,17 +199,19 @@ def _expdd3_num(x, w):
     x, w = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(w, dtype=float))
     y = np.sqrt(np.abs(w))
     radius = np.maximum(np.abs(x), y)
+    if np.all(radius <= 4.0):
+        return _expdd3_series(x, w)
     with np.errstate(all="ignore"):
         # Closed form, fine away from x**2 = w.
         closed = (np.exp(x) - _coshsqrt_num(w) - x * _sinhcsqrt_num(w)) / (x * x - w)
         # Near x = +y (w > 0): (exp[x, y] - exp[y, -y]) / (x + y); x + y is large there.
         near_plus = (np.exp(y) * _phi1(x - y) - _sinhcsqrt_num(w)) / (x + y)
         near_minus = (np.exp(-y) * _phi1(x + y) - _sinhcsqrt_num(w)) / (x - y)
-        series = _expdd3_series(np.where(radius <= 1.5, x, 0.0), np.where(radius <= 1.5, w, 0.0))
+        series = _expdd3_series(np.where(radius <= 4.0, x, 0.0), np.where(radius <= 4.0, w, 0.0))
     out = closed
     out = np.where((w > 0) & (np.abs(x - y) < 0.5), near_plus, out)
     out = np.where((w > 0) & (np.abs(x + y) < 0.5), near_minus, out)
-    out = np.where(radius <= 1.5, series, out)
+    out = np.where(radius <= 4.0, series, out)
     return out
 
 
@@ -222,7 +236,9 @@ def _expdd4_series(xa, xb, w):
     h.append(e1 * h[2] - e2 * h[1] + e3 * h[0])
     total = sum(h[k] * _INV_FACT4[k] for k in range(4))
     hm4, hm3, hm2, hm1 = h
-    for k in range(4, _SERIES4_TERMS):
+    spread = float(np.max(np.maximum.reduce([np.abs(a), np.abs(b), np.abs(c) + np.sqrt(np.abs(w))]),
+                          initial=0.0))
+    for k in range(4, max(4, _terms(spread, 3, _SERIES4_TERMS))):
         hk = e1 * hm1 - e2 * hm2 + e3 * hm3 - e4 * hm4
         total = total + hk * _INV_FACT4[k]
         hm4, hm3, hm2, hm1 = hm3, hm2, hm1, hk
@@ -235,6 +251,8 @@ def _expdd4_num(xa, xb, w):
     y = np.sqrt(np.abs(w))
     spread = np.maximum.reduce([np.abs(xa - c), np.abs(xb - c), np.abs(c) + y])
     small = spread <= 8.0
+    if np.all(small):
+        return _expdd4_series(xa, xb, w)
     with np.errstate(all="ignore"):
         diff = np.where(xa == xb, 1.0, xa - xb)
         quotient = (_expdd3_num(xa, w) - _expdd3_num(xb, w)) / diff

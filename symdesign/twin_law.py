@@ -28,7 +28,8 @@ Examples
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from .config import Config
 

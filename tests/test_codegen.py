@@ -339,10 +339,11 @@ def _ruff() -> list[str] | None:
 def test_generated_python_passes_ruff(variant_dir):
     ruff = _ruff()
     if ruff is None:
-        pytest.skip("ruff is not installed (it is in the test extras: pip install -e '.[test]')")
+        pytest.fail("ruff is not installed (it is in the test extras: pip install -e '.[test]')")
     files = sorted(GENERATED.glob("*.py")) + sorted(variant_dir.glob("*.py"))
     assert len(files) == len(CASES)
-    out = subprocess.run(ruff + ["check", "--no-cache", *map(str, files)], cwd=ROOT,
+    # --isolated: ruff's default rules, as in a user's project that imports the module.
+    out = subprocess.run(ruff + ["check", "--isolated", "--no-cache", *map(str, files)], cwd=ROOT,
                          capture_output=True, text=True, timeout=120, check=False)
     assert out.returncode == 0, out.stdout + out.stderr
 

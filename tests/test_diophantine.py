@@ -5,8 +5,8 @@ import pytest
 import sympy as sp
 
 from symdesign import diophantine
-from symdesign.evaluate import _check_coprime
 from symdesign.errors import DegreeError, NotCoprimeError
+from symdesign.evaluate import _check_coprime
 
 q = sp.Symbol("q")
 

@@ -69,8 +69,8 @@ from hypothesis import strategies as st
 from symdesign.check import relative_difference
 from symdesign.config import Config, Structure, config_from_dict
 from symdesign.derivation import derive
-from symdesign.evaluate import COND_LIMIT, Design, design
 from symdesign.errors import DegreeError, NotCoprimeError, ParameterError
+from symdesign.evaluate import COND_LIMIT, Design, design
 from symdesign.twin import numeric_design
 
 LOOPS = ("velocity", "position")
@@ -113,7 +113,7 @@ def derived(symdesign_cache_dir):
             for _ in pool.map(_derive_quietly, ALL_STRUCTURES):
                 pass
     except (OSError, RuntimeError, ImportError, pickle.PicklingError) as exc:  # pragma: no cover
-        warnings.warn(f"parallel derivation unavailable ({exc!r}); deriving lazily")
+        warnings.warn(f"parallel derivation unavailable ({exc!r}); deriving lazily", stacklevel=2)
     return True
 
 

@@ -10,8 +10,14 @@ import scipy.signal
 
 from symdesign.config import config_from_dict
 from symdesign.errors import ConfigError, DegreeError, NotCoprimeError
-from symdesign.twin import (_common_root, _plant_matrices, _solve_diophantine, _state_gains,
-                            _sylvester, numeric_design)
+from symdesign.twin import (
+    _common_root,
+    _plant_matrices,
+    _solve_diophantine,
+    _state_gains,
+    _sylvester,
+    numeric_design,
+)
 
 PLANT = {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176}
 KEYS = {"zeta", "wn", "K", "Pv", "Pp", "target", "Tf", "Np", "Dp", "Nr", "Dr",
