@@ -4,7 +4,7 @@
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
-EXAMPLES = $(sort $(wildcard examples/*.toml))
+EXAMPLES = $(sort $(filter-out examples/generated.toml,$(wildcard examples/*.toml)))
 
 .PHONY: run test bench setup clean
 
