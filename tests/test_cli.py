@@ -111,6 +111,12 @@ def test_check_fails_above_tolerance(capsys):
     (["reference.kind=square"], ["reference.kind", "'sine'"]),
     (["reference.omega=0"], ["reference.omega"]),
     (["design.Pv"], ["table.key=value"]),
+    # A sine at the Nyquist frequency has Dr = (1 + q)^2; sampled fast enough, the
+    # ZOH's sampling zero sits at q = -1 too.
+    (["design.sample_time=1e-9", "reference.kind=sine", "reference.omega=3141592653.589793"],
+     ["Np and Dr share the root q=-1", "no solution"]),
+    (["design.inner_sample_time=0.003"], ["design.inner_sample_time", "whole number"]),
+    (["limits.u_max=0"], ["limits.u_max", "> 0"]),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, overrides, words):
     argv = ["design", f"{EX}/velocity_settling.toml"]
