@@ -1,0 +1,63 @@
+"""The result of one closed-loop simulation: dense and sampled time series.
+
+Plain numpy arrays, so metrics, plots, CSV traces and comparisons read the same data.
+
+Dense arrays (``t``, ``q``, ``v``, ...) hold every integration point, including the
+located switching events of the friction mode; sampled arrays (``tk``, ``yk``, ...)
+hold one row per outer sample ``kT``: ``yk`` the sampled output, ``ck`` the command
+held over the following interval, ``uk`` the motor force at ``kT``.
+
+Friction modes: ``+1`` slipping forward, ``-1`` slipping backward, ``0`` sticking.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Trajectory", "SLIP_FORWARD", "SLIP_BACKWARD", "STICK", "TRACE_HEADER"]
+
+SLIP_FORWARD, SLIP_BACKWARD, STICK = 1, -1, 0
+#: The columns of ``symdesign simulate --trace`` (one row per sample kT).
+TRACE_HEADER = ("t", "r", "y", "c", "u", "q", "v")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Time series of a simulated loop."""
+
+    loop: str
+    T: float
+    # dense
+    t: np.ndarray
+    r: np.ndarray
+    y: np.ndarray
+    c: np.ndarray
+    u: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    d: np.ndarray
+    friction: np.ndarray
+    mode: np.ndarray
+    # sampled at kT
+    tk: np.ndarray
+    rk: np.ndarray
+    yk: np.ndarray
+    ck: np.ndarray
+    uk: np.ndarray
+    qk: np.ndarray
+    vk: np.ndarray
+    events: list[tuple[float, int, int]] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def error(self) -> np.ndarray:
+        """Dense tracking error ``r - y``."""
+        return self.r - self.y
+
+    def trace_rows(self) -> list[tuple[float, ...]]:
+        """Rows ``t, r, y, c, u, q, v`` at each sample ``kT``."""
+        cols = (self.tk, self.rk, self.yk, self.ck, self.uk, self.qk, self.vk)
+        return [tuple(float(c[i]) for c in cols) for i in range(len(self.tk))]
