@@ -10,6 +10,12 @@
     Emit the standalone controller (Python module, C header and source).
 ``symdesign regenerate [--out generated] [--plan examples/generated.toml]``
     Regenerate every controller committed in ``generated/``.
+``symdesign simulate CONFIG.toml [--disturbance none|step|sine] [--duration S] [--inner continuous|digital] [--json] [--trace FILE.csv] [--plot FILE.png]``
+    Simulate the generated controller on the true plant (exact stick-slip); metrics.
+``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json]``
+    The four cases of DESIGN.md section 7 in one figure and one metrics table.
+``symdesign validate CONFIG.toml [--controller FILE.py] [--duration S] [--tol 1e-8] [--json]``
+    Generated controller against the numeric twin's law; exit status 1 above the tolerance.
 
 Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
 """
@@ -71,6 +77,33 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--lang", default="python,c", help="languages, comma-separated (default python,c)")
     g.add_argument("--name", default=None,
                    help="controller name, a valid identifier (default: the config file's stem)")
+    def scenario_flags(sp_: argparse.ArgumentParser) -> None:
+        sp_.add_argument("--disturbance", default="none", choices=("none", "step", "sine"),
+                         help="disturbance added to u: none, step (d = -1) or sine "
+                              "(0.5 sin(2 pi 0.5 t)); default none")
+        sp_.add_argument("--duration", type=float, default=1.0, help="seconds (default 1.0)")
+        sp_.add_argument("--inner", default="continuous", choices=("continuous", "digital"),
+                         help="inner loop: continuous (as in the thesis) or the generated "
+                              "digital one; default continuous")
+
+    sm = sub.add_parser("simulate", help="simulate the generated controller on the true plant")
+    common(sm)
+    scenario_flags(sm)
+    sm.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    sm.add_argument("--trace", metavar="FILE.csv", help="write t,r,y,c,u,q,v at each sample kT")
+    sm.add_argument("--plot", metavar="FILE.png", help="plot response and error")
+    cp = sub.add_parser("compare", help="the four cases of the thesis in one figure and table")
+    common(cp)
+    scenario_flags(cp)
+    cp.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    cp.add_argument("--plot", metavar="FILE.png", help="overlay the four cases")
+    va = sub.add_parser("validate", help="generated controller against the numeric twin's law")
+    common(va)
+    va.add_argument("--controller", metavar="FILE.py",
+                    help="a generated Python controller (default: generate one for CONFIG)")
+    va.add_argument("--duration", type=float, default=0.5, help="seconds per scenario (default 0.5)")
+    va.add_argument("--tol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
+    va.add_argument("--json", action="store_true", help="print JSON")
     rg = sub.add_parser("regenerate", help="regenerate everything in generated/ from examples/")
     rg.add_argument("--out", default="generated", help="output folder (default generated)")
     rg.add_argument("--plan", default="examples/generated.toml",
@@ -198,8 +231,121 @@ def _cmd_regenerate(args) -> int:
     return EXIT_OK
 
 
+def _scenario(args):
+    from .simulator import Scenario
+    return Scenario(disturbance=args.disturbance, duration=args.duration, inner=args.inner)
+
+
+def _metrics_table(rows: dict[str, dict[str, Any]]) -> str:
+    from .metrics import METRIC_KEYS
+    names = list(rows)
+    width = max(12, *(len(n) for n in names))
+    lines = [f"{'metric':<20}" + "".join(f"{n:>{width + 2}}" for n in names)]
+    for key in METRIC_KEYS:
+        cells = []
+        for n in names:
+            v = rows[n][key]
+            cells.append(f"{'-' if v is None else format(v, '.5g'):>{width + 2}}")
+        lines.append(f"{key:<20}" + "".join(cells))
+    return "\n".join(lines)
+
+
+def _cmd_simulate(args) -> int:
+    from .metrics import metrics
+    from .runtime import generated_controller
+    from .simulator import simulate
+    sc = _scenario(args)
+    cfg = load_config(args.config, args.overrides)
+    tr = simulate(cfg, generated_controller(cfg), sc)
+    m = metrics(tr, reference_kind=cfg.reference.kind)
+    if args.trace:
+        _write_trace(args.trace, tr)
+    if args.plot:
+        from .plots import plot_response
+        plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {cfg.design.friction}, "
+                      f"{cfg.design.controller}, {cfg.reference.kind}, disturbance {sc.disturbance}")
+    if args.json:
+        print(json.dumps(_clean(m), indent=2, sort_keys=True))
+    else:
+        print(_metrics_table({"value": m}))
+    return EXIT_OK
+
+
+def _write_trace(path: str, tr) -> None:
+    import csv
+    import io
+    from pathlib import Path
+
+    from codegen.render import write_atomic
+
+    from .trajectory import TRACE_HEADER
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(TRACE_HEADER)
+    for row in tr.trace_rows():
+        w.writerow([repr(x) for x in row])
+    p = Path(path)
+    if not p.parent.is_dir():
+        raise SymdesignError(f"cannot write the trace {path!r}: the folder {str(p.parent)!r} "
+                             "does not exist")
+    try:
+        write_atomic(p, buf.getvalue())
+    except OSError as exc:
+        raise SymdesignError(f"cannot write the trace {path!r}: {exc.strerror or exc}") from None
+
+
+def _cmd_compare(args) -> int:
+    from .cases import CASES, case_config
+    from .metrics import metrics
+    from .runtime import generated_controller
+    from .simulator import simulate
+    sc = _scenario(args)
+    base = load_config(args.config, args.overrides)
+    trajs, rows = {}, {}
+    for case in CASES:
+        cfg = case_config(base, case)
+        tr = simulate(cfg, generated_controller(cfg), sc)
+        trajs[f"case {case}"] = tr
+        rows[f"case {case}"] = metrics(tr, reference_kind=cfg.reference.kind)
+    if args.plot:
+        from .plots import plot_compare
+        plot_compare(trajs, args.plot, title=f"{base.design.loop} loop, {base.reference.kind}, "
+                     f"disturbance {sc.disturbance}")
+    if args.json:
+        print(json.dumps(_clean(rows), indent=2, sort_keys=True))
+    else:
+        print(_metrics_table(rows))
+    return EXIT_OK
+
+
+def _cmd_validate(args) -> int:
+    from .cases import validate
+    from .runtime import generated_controller, load_module
+    if not (args.tol > 0 and math.isfinite(args.tol)):
+        raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
+    cfg = load_config(args.config, args.overrides)
+    if args.controller:
+        try:
+            ctl = load_module(args.controller).Controller()
+        except (OSError, ImportError, AttributeError, SyntaxError) as exc:
+            raise SymdesignError(f"cannot load a generated controller from {args.controller!r}: "
+                                 f"{exc}") from None
+    else:
+        ctl = generated_controller(cfg)
+    rep = validate(cfg, ctl, duration=args.duration, tol=args.tol)
+    if args.json:
+        print(json.dumps(_clean(rep.to_dict()), indent=2, sort_keys=True))
+    else:
+        for name, diff in rep.differences.items():
+            print(f"{name:<24} {diff:.3e}")
+        print(("agree" if rep.ok else "DISAGREE") + f": largest relative difference {rep.worst:.3e} "
+              f"(tolerance {rep.tolerance:g})")
+    return EXIT_OK if rep.ok else EXIT_CHECK_FAILED
+
+
 _COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check,
-             "generate": _cmd_generate, "regenerate": _cmd_regenerate}
+             "generate": _cmd_generate, "regenerate": _cmd_regenerate,
+             "simulate": _cmd_simulate, "compare": _cmd_compare, "validate": _cmd_validate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -59,6 +59,9 @@ SINE_DISTURBANCE = (0.5, 0.5)
 
 Q, V, W, C, U, S1, S2, ONE = range(8)
 _N = 8
+#: Points per dense step at which the friction mode's condition is checked.
+_SCAN = 8
+_MAX_EVENTS_PER_SECOND = 100_000
 
 
 class SimulationError(SymdesignError):
@@ -245,39 +248,73 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
                                   f"(t={k * T:.6g} s); the simulation stopped there")
         return value
 
+    scan_maps = {m: scipy.linalg.expm(M * h / _SCAN) for m, M in mats.items()}
+
+    def violated(zz, mode) -> bool:
+        if mode == STICK:
+            return abs(applied(zz)) > Fc
+        return mode * zz[V] < 0.0
+
+    def crossing(zz, mode) -> Callable[[float], float]:
+        M = mats[mode]
+        if mode == STICK:
+            return lambda s: applied(scipy.linalg.expm(M * s) @ zz) ** 2 - Fc**2
+        return lambda s: float((scipy.linalg.expm(M * s) @ zz)[V])
+
+    def locate(f, span: float) -> float:
+        """First root of ``f`` in ``(0, span]``; ``f(0) = 0`` (a mode just entered at its
+        boundary) is divided out, ``f(s)/s``, so the root at the start is not found again."""
+        g = f
+        if f(0.0) == 0.0:
+            g = lambda s: f(s) / s  # noqa: E731
+            lo = 1e-9 * span
+        else:
+            lo = 0.0
+        if g(lo) * g(span) > 0:
+            return span
+        return brentq(g, lo, span, xtol=1e-15 * T, rtol=4 * np.finfo(float).eps)
+
     def advance(zz, mode, dt, t0):
-        """Propagate over ``dt`` (one dense step or less), locating mode switches."""
-        remaining = dt
-        t = t0
-        while remaining > 1e-15 * T:
-            Phi = step_maps[mode] if remaining == h else scipy.linalg.expm(mats[mode] * remaining)
-            z1 = Phi @ zz
+        """Propagate over ``dt`` (one dense step or less), locating mode switches.
+
+        The step is scanned at ``_SCAN`` points so that a switch and its reversal within
+        one step are both seen; the first one is located by root finding on the exact
+        solution.
+        """
+        remaining, t = dt, t0
+        while remaining > 1e-12 * T:
             if linear:
-                return z1, mode, t + remaining
-            if mode != STICK:
-                if mode * z1[V] >= 0.0:
-                    return z1, mode, t + remaining
-                M = mats[mode]
-                tau = brentq(lambda s: (scipy.linalg.expm(M * s) @ zz)[V], 0.0, remaining,
-                             xtol=1e-15 * T, rtol=4 * np.finfo(float).eps)
-                zz = scipy.linalg.expm(M * tau) @ zz
-                zz[V] = 0.0
-                new = mode_at_rest(zz)
+                Phi = step_maps[mode] if remaining == h else scipy.linalg.expm(mats[mode] * remaining)
+                return Phi @ zz, mode, t + remaining
+            sub = remaining / _SCAN
+            Phi = scan_maps[mode] if remaining == h else scipy.linalg.expm(mats[mode] * sub)
+            prev, hit = zz, None
+            for j in range(_SCAN):
+                nxt = Phi @ prev
+                if violated(nxt, mode):
+                    hit = j
+                    break
+                prev = nxt
+            if hit is None:
+                if mode == STICK:
+                    prev[V] = 0.0
+                return prev, mode, t + remaining
+            tau = locate(crossing(prev, mode), sub)
+            zz = scipy.linalg.expm(mats[mode] * tau) @ prev
+            zz[V] = 0.0
+            elapsed = hit * sub + tau
+            if mode == STICK:
+                F = applied(zz)
+                new = SLIP_FORWARD if F > 0 else SLIP_BACKWARD
             else:
-                F1 = applied(z1)
-                if abs(F1) <= Fc:
-                    z1[V] = 0.0
-                    return z1, mode, t + remaining
-                M = mats[STICK]
-                tau = brentq(lambda s: applied(scipy.linalg.expm(M * s) @ zz) ** 2 - Fc**2,
-                             0.0, remaining, xtol=1e-15 * T, rtol=4 * np.finfo(float).eps)
-                zz = scipy.linalg.expm(M * tau) @ zz
-                zz[V] = 0.0
-                new = SLIP_FORWARD if F1 > 0 else SLIP_BACKWARD
-            t += tau
-            remaining -= tau
+                new = mode_at_rest(zz)
+            t += elapsed
+            remaining -= elapsed
             events.append((t, mode, new))
             record(t, zz, new)
+            if len(events) > _MAX_EVENTS_PER_SECOND * (t0 + dt + T):
+                raise SimulationError(f"more than {_MAX_EVENTS_PER_SECOND} friction-mode switches "
+                                      f"per second by t={t:.6g} s: the loop chatters at zero velocity")
             mode = new
         return zz, mode, t
 
