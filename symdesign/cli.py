@@ -10,7 +10,8 @@
     Emit the standalone controller (Python module, C header and source).
 ``symdesign regenerate [--out generated] [--plan examples/generated.toml]``
     Regenerate every controller committed in ``generated/``.
-``symdesign simulate CONFIG.toml [--disturbance none|step|sine] [--duration S] [--inner continuous|digital] [--json] [--trace FILE.csv] [--plot FILE.png]``
+``symdesign simulate CONFIG.toml [--disturbance none|step|sine] [--duration S]``
+``[--inner continuous|digital] [--json] [--trace FILE.csv] [--plot FILE.png]``
     Simulate the generated controller on the true plant (exact stick-slip); metrics.
 ``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json]``
     The four cases of DESIGN.md section 7 in one figure and one metrics table.

@@ -37,8 +37,9 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import scipy.linalg
@@ -84,7 +85,7 @@ class Gains:
     Pp: float | None = None
 
     @classmethod
-    def of(cls, controller: Any) -> "Gains":
+    def of(cls, controller: Any) -> Gains:
         """The gains of a generated ``Controller`` (its ``K_0``, ``K_1``, ``Pv``, ``Pp``)."""
         K = [float(controller.K_0)]
         if hasattr(controller, "K_1"):

@@ -84,7 +84,8 @@ def test_sinusoidal_force_with_sticking_matches_an_independent_integration():
             mode = 1 if u > 0 else -1
         ev = lambda s, x: x[0]
         ev.terminal, ev.direction = True, -mode
-        sol = solve_ivp(lambda s, x: [(u - mode * Fc - Fv * x[0]) / J], (t, t_next), [v],
+        rhs = lambda s, x, u=u, mode=mode: [(u - mode * Fc - Fv * x[0]) / J]
+        sol = solve_ivp(rhs, (t, t_next), [v],
                         events=ev, rtol=1e-12, atol=1e-15)
         if sol.status == 1:
             t, v, mode = float(sol.t_events[0][0]), 0.0, 0
@@ -119,7 +120,7 @@ def _linear_sampled_loop(cfg, ctl, duration):
     x = np.zeros(len(A))
     ys = []
     ctl.reset()
-    for k in range(n + 1):
+    for _ in range(n + 1):
         y = float((np.asarray(sysd.C) @ x)[0])
         ys.append(y)
         c = ctl.outer_step(1.0, y)
