@@ -72,3 +72,19 @@ def test_every_committed_controller_validates(item):
     ctl = load_module(f"generated/{item['name']}.py").Controller()
     rep = validate(cfg, ctl, duration=0.5)
     assert rep.ok, rep.differences
+
+
+def test_controller_returning_nan_is_named_by_sample(tmp_path, capsys):
+    bad = tmp_path / "bad.py"
+    bad.write_text(
+        "class Controller:\n"
+        "    K_0 = 0.3\n    Pv = 50.0\n"
+        "    def __init__(self):\n        self.k = 0\n"
+        "    def reset(self):\n        self.k = 0\n"
+        "    def outer_step(self, r, y):\n"
+        "        self.k += 1\n"
+        "        return float('nan') if self.k == 6 else r\n"
+        "    def inner_step(self, c, q, v):\n        return 0.0\n")
+    code, out, err = run(capsys, "validate", VEL, "--controller", str(bad), "--duration", "0.1")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "k=5" in err and "nan" in err
