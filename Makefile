@@ -29,6 +29,8 @@ test: setup
 
 bench: setup
 	$(BIN)/python benchmarks/bench_design.py
+	$(BIN)/python benchmarks/bench_codegen.py
+	$(BIN)/python benchmarks/bench_simulate.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis
