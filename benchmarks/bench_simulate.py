@@ -468,7 +468,7 @@ def report(results: dict, args, argv: list[str]) -> str:
                              f"{_g(_accuracy(pc['yk'], tight), '.1e')}")
         lines.append(f"  sampled outputs compared: {len(ref)} (k = 0..{len(ref) - 1}); "
                      f"max|y_k| (symdesign) = {max(abs(v) for v in ref):.6g}; symdesign: "
-                     f"{rows[SYM_ROW]['events']} friction-mode switches, stick time "
+                     f"friction-mode switches {rows[SYM_ROW]['events']}, stick time "
                      f"{rows[SYM_ROW]['stick_time']:.4g} s of {rows[SYM_ROW]['simulated']:g} s")
         lines.append("")
     lines.append("'sim s / wall s' = simulated seconds / median wall seconds of one run; "
