@@ -42,6 +42,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from machine import cpu_model  # noqa: E402  (benchmarks/machine.py; run as a script)
+
 ROOT = Path(__file__).resolve().parent.parent
 LOOPS = {
     "velocity": ROOT / "examples" / "velocity_settling.toml",
@@ -128,14 +130,7 @@ def machine_info() -> dict:
     import numpy
     import scipy
     import sympy
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:

@@ -51,6 +51,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from machine import cpu_model  # noqa: E402  (benchmarks/machine.py; run as a script)
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -379,14 +381,7 @@ def machine_info() -> dict:
     import numpy
     import scipy
     import sympy
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     return {"python": platform.python_version(), "numpy": numpy.__version__,
             "scipy": scipy.__version__, "control": control.__version__,
             "sympy": sympy.__version__, "platform": platform.platform(), "cpu": cpu,
