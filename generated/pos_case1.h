@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 0799da89f49c1231921d5427230f0285baa5666bcb2694e5780d6e6984e8efeb.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 89e8c5282f5d3e2811e688a2744b2f734b7951feb0d1d54cf9d3f999a863b764.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 27b02fa53e9f8fc55439eeeda2fc78f6ef05079b203dbba4ff549b2c63462f3e.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: b9b7d68fb46b1f8f67440574801fa71ff138fae863e287d9cd83569289508b2a.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: b65bdd13cb8aa98228657de16c0f8d15b5d5713c51b1d17f76df3328656e113c.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 5eeb45f3919a6e65688bf8869a0c5eced8faa45cbbf9ec847f57f026d0980bf0.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 8bfc30ba27346e749f6c468132a0a13d0b0a90e893c36d6d3eac9d3002f4efeb.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: c823cda749db24af42928dc573c791d3de783908c5d4880d8661fc4413159182.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

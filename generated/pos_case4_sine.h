@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 91fd8ed1d91babcb1c1aa4c347b9cd997edfa5113f8c7a29be0429288ad3cac3.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 94b33347a495d460c641b1416ba5ca0e9a86aa606ce8765650456c05ac23427a.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2a328182dbbc687a; spec hash: 91fd8ed1d91babcb1c1aa4c347b9cd997edfa5113f8c7a29be0429288ad3cac3.
+Derivation hash: 7fa3b8ce9db217bc; spec hash: 94b33347a495d460c641b1416ba5ca0e9a86aa606ce8765650456c05ac23427a.
 
 Design parameters::
 

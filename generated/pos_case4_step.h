@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 50c524bda2d6c2df92532e54c02430ec62a11adadad1769c5c98e711f9e15d96.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 4f9acc52340f1ab231ffda56a4a4892955520c3676bd5e30d9138196b9120caf.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

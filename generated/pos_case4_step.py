@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2a328182dbbc687a; spec hash: 50c524bda2d6c2df92532e54c02430ec62a11adadad1769c5c98e711f9e15d96.
+Derivation hash: 7fa3b8ce9db217bc; spec hash: 4f9acc52340f1ab231ffda56a4a4892955520c3676bd5e30d9138196b9120caf.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: f5ab69378060a38e36508f9cdd857595942386a716ad3164ab2a71203a4af64a.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 34ccbb5d5a3fe609e598b42bada59f36bae78a06cbe29f8e6b065aa2c52dfb3f.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

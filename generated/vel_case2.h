@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: b675943f68d76da5aa727424aebfe066895cc3a63feb6c04f15a98fe4520ec66.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: edd9320df953d24dbf222c10d1c7de5c04abc941e21339ea19fddfd44d03dd0c.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 246cdf9b8cc4c407be18c70db82ae53a9879b55ab92ad33454f02ba222ba4d50.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: ed1eafbdcd945977f0662ec1aae3e3c9bc3e537acbfbe91d0a9a54ea58dd0011.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 90a3ff9882c60d37c65681e914e6e10a81781f14564fe904612979da591b9547.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 61e275e2130b847f37faec87cbbb12dd4089b435d226b47fafdce4c15644bbe8.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2a328182dbbc687a; spec hash: 90a3ff9882c60d37c65681e914e6e10a81781f14564fe904612979da591b9547.
+Derivation hash: 7fa3b8ce9db217bc; spec hash: 61e275e2130b847f37faec87cbbb12dd4089b435d226b47fafdce4c15644bbe8.
 
 Design parameters::
 

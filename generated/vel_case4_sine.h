@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: d02aa2cb5e15a48dbb8ca874eb1cfd2346aad99f610f7b6783b0ad1ec2ab0532.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 9b85dee6b352bf41ee7dab4a1c0e9a7e700eebbcd315b4bcc3c578e24c8bfc17.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

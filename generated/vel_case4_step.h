@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2a328182dbbc687a; spec hash: 566281f8b3906cc9e5245468328f8ce1b463ae95db8e5366fe864480d8762d00.
+ * Derivation hash: 7fa3b8ce9db217bc; spec hash: 169f2d9dc8dfea7de91162dded0bacd65227c43c8460eaa31ee286512fdeb191.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2a328182dbbc687a; spec hash: 566281f8b3906cc9e5245468328f8ce1b463ae95db8e5366fe864480d8762d00.
+Derivation hash: 7fa3b8ce9db217bc; spec hash: 169f2d9dc8dfea7de91162dded0bacd65227c43c8460eaa31ee286512fdeb191.
 
 Design parameters::
 

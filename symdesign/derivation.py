@@ -85,12 +85,7 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
     zeta_e, wn_e, _ = specs.loop_specs(st.loop, st.method)
     zeta = None if zeta_e is None else defs.add("zeta_s", zeta_e)
     wn = defs.add("wn", wn_e)
-    if st.loop == "velocity":
-        target = sp.expand(sp.Symbol("s") + wn)
-    elif st.method == "itae":
-        target = specs.itae_polynomial(2, wn)
-    else:
-        target = sp.Symbol("s") ** 2 + 2 * zeta * wn * sp.Symbol("s") + wn**2
+    target = sp.expand(specs.target_polynomial(st.loop, zeta, wn))
     K_state = placement.placement_gains(lm, target)
     # Report K as in the thesis: [K] or [K1 (on v), K2 (on q)].
     K = list(reversed(K_state)) if st.loop == "position" else K_state

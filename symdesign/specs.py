@@ -30,7 +30,7 @@ import sympy as sp
 from .symbols import PO, Ts, s
 
 __all__ = ["damping_ratio", "natural_frequency", "ITAE_COEFFICIENTS", "ITAE_NORMALIZED_SETTLING",
-           "itae_polynomial", "loop_specs"]
+           "itae_polynomial", "target_polynomial", "loop_specs"]
 
 R = sp.Rational
 
@@ -67,24 +67,29 @@ def itae_polynomial(order: int, wn: sp.Expr, var: sp.Symbol = s) -> sp.Expr:
     return sp.expand(sum(c * wn ** k * var ** (order - k) for k, c in enumerate(coeffs)))
 
 
+def target_polynomial(loop: str, zeta: sp.Expr | None, wn: sp.Expr) -> sp.Expr:
+    """The placed characteristic polynomial: ``s + wn`` (velocity loop) or
+    ``s^2 + 2 zeta wn s + wn^2`` (position loop; ITAE has ``zeta = 0.7``)."""
+    if loop == "velocity":
+        return s + wn
+    return s**2 + 2 * zeta * wn * s + wn**2
+
+
 def loop_specs(loop: str, method: str) -> tuple[sp.Expr | None, sp.Expr, sp.Expr]:
     """``(zeta, wn, target polynomial in s)`` of the pole placement of ``loop``.
 
     The velocity loop is first order: ``s + wn`` with ``wn = 4/Ts`` for both methods
     (four time constants to 2 %, and the ITAE first-order prototype), so it has no
-    damping ratio (``None``).
+    damping ratio (``None``).  For ITAE, ``zeta`` is half the tabulated ``1.4``.
     """
     if loop == "velocity":
-        wn = ITAE_NORMALIZED_SETTLING[1] / Ts
-        return None, wn, s + wn
-    if loop != "position":
+        zeta, wn = None, ITAE_NORMALIZED_SETTLING[1] / Ts
+    elif loop != "position":
         raise ValueError(f"loop {loop!r} is not 'velocity' or 'position'")
-    if method == "settling":
-        zeta = damping_ratio(PO)
-        wn = natural_frequency(PO, Ts)
-        return zeta, wn, s**2 + 2 * zeta * wn * s + wn**2
-    if method == "itae":
-        wn = ITAE_NORMALIZED_SETTLING[2] / Ts
-        zeta = ITAE_COEFFICIENTS[2][1] / 2
-        return zeta, wn, itae_polynomial(2, wn)
-    raise ValueError(f"method {method!r} is not 'settling' or 'itae'")
+    elif method == "settling":
+        zeta, wn = damping_ratio(PO), natural_frequency(PO, Ts)
+    elif method == "itae":
+        zeta, wn = ITAE_COEFFICIENTS[2][1] / 2, ITAE_NORMALIZED_SETTLING[2] / Ts
+    else:
+        raise ValueError(f"method {method!r} is not 'settling' or 'itae'")
+    return zeta, wn, target_polynomial(loop, zeta, wn)

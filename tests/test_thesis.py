@@ -100,3 +100,21 @@ def test_thesis_sine_rounding():
     exact = design(load_config(f"{EX}/velocity_settling.toml",
                                ["reference.kind=sine", "reference.amplitude=3"]))
     close(exact.Dr, [1, -2 * np.cos(0.02), 1], rel=1e-15)
+
+
+def test_itae_target_is_the_tabulated_prototype():
+    import sympy as sp
+
+    from symdesign.specs import itae_polynomial, loop_specs, target_polynomial
+    wn = sp.Symbol("wn", positive=True)
+    zeta, _, _ = loop_specs("position", "itae")
+    assert sp.expand(target_polynomial("position", zeta, wn) - itae_polynomial(2, wn)) == 0
+
+
+def test_outer_loop_is_a_discrete_transfer_function(velocity):
+    import control
+    sys = velocity.outer_loop()
+    assert sys.dt == velocity.T
+    _, y = control.step_response(sys, T=np.arange(6) * velocity.T)
+    close(np.ravel(y)[:2], [0, 0.7824], rel=1e-4)
+    close(np.ravel(y)[2:], np.ones(4), rel=1e-12)
