@@ -15,6 +15,8 @@
     Simulate the generated controller on the true plant (exact stick-slip); metrics.
 ``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json]``
     The four cases of DESIGN.md section 7 in one figure and one metrics table.
+``symdesign report [--out report] [--root .] [--quiet]``
+    The thesis's chapter 3 (48 runs) as ``report.html`` with figures, ``report.json``.
 ``symdesign validate CONFIG.toml [--controller FILE.py] [--duration S] [--tol 1e-8] [--json]``
     Generated controller against the numeric twin's law; exit status 1 above the tolerance.
 
@@ -32,6 +34,7 @@ from typing import Any
 
 from .config import load_config
 from .errors import SymdesignError
+from .jsonsafe import json_safe
 
 __all__ = ["main", "build_parser"]
 
@@ -105,22 +108,15 @@ def build_parser() -> argparse.ArgumentParser:
     va.add_argument("--duration", type=float, default=0.5, help="seconds per scenario (default 0.5)")
     va.add_argument("--tol", type=float, default=1e-8, help="relative tolerance (default 1e-8)")
     va.add_argument("--json", action="store_true", help="print JSON")
+    rp = sub.add_parser("report", help="the thesis's chapter 3 as one self-contained HTML page")
+    rp.add_argument("--out", default="report", help="output folder, created if missing (default report)")
+    rp.add_argument("--root", default=".", help="folder holding examples/ (default: the current folder)")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
     rg = sub.add_parser("regenerate", help="regenerate everything in generated/ from examples/")
     rg.add_argument("--out", default="generated", help="output folder (default generated)")
     rg.add_argument("--plan", default="examples/generated.toml",
                     help="the list of controllers (default examples/generated.toml)")
     return p
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-safe: non-finite floats become None."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
 
 
 def _fmt_poly(c: list[float] | None) -> str:
@@ -132,7 +128,7 @@ def _cmd_design(args) -> int:
     cfg = load_config(args.config, args.overrides)
     d = design(cfg)
     if args.json:
-        print(json.dumps(_clean(d.to_dict()), indent=2, sort_keys=True))
+        print(json.dumps(json_safe(d.to_dict()), indent=2, sort_keys=True))
         return EXIT_OK
     out = d.to_dict()
     print(f"{out['loop']} loop, design model {out['friction']}, {out['method']}, "
@@ -203,7 +199,7 @@ def _cmd_check(args) -> int:
     cfg = load_config(args.config, args.overrides)
     rep = compare(cfg, tol=args.tol)
     if args.json:
-        print(json.dumps(_clean(rep.to_dict()), indent=2, sort_keys=True))
+        print(json.dumps(json_safe(rep.to_dict()), indent=2, sort_keys=True))
     else:
         print(f"{'quantity':<12} {'rel. difference':>16} {'tolerance':>10}")
         for d in rep.differences:
@@ -266,7 +262,7 @@ def _cmd_simulate(args) -> int:
         plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {cfg.design.friction}, "
                       f"{cfg.design.controller}, {cfg.reference.kind}, disturbance {sc.disturbance}")
     if args.json:
-        print(json.dumps(_clean(m), indent=2, sort_keys=True))
+        print(json.dumps(json_safe(m), indent=2, sort_keys=True))
     else:
         print(_metrics_table({"value": m}))
     return EXIT_OK
@@ -313,7 +309,7 @@ def _cmd_compare(args) -> int:
         plot_compare(trajs, args.plot, title=f"{base.design.loop} loop, {base.reference.kind}, "
                      f"disturbance {sc.disturbance}")
     if args.json:
-        print(json.dumps(_clean(rows), indent=2, sort_keys=True))
+        print(json.dumps(json_safe(rows), indent=2, sort_keys=True))
     else:
         print(_metrics_table(rows))
     return EXIT_OK
@@ -335,7 +331,7 @@ def _cmd_validate(args) -> int:
         ctl = generated_controller(cfg)
     rep = validate(cfg, ctl, duration=args.duration, tol=args.tol)
     if args.json:
-        print(json.dumps(_clean(rep.to_dict()), indent=2, sort_keys=True))
+        print(json.dumps(json_safe(rep.to_dict()), indent=2, sort_keys=True))
     else:
         for name, diff in rep.differences.items():
             print(f"{name:<24} {diff:.3e}")
@@ -344,9 +340,22 @@ def _cmd_validate(args) -> int:
     return EXIT_OK if rep.ok else EXIT_CHECK_FAILED
 
 
+def _cmd_report(args) -> int:
+    from .report import build_report, write_report
+    rep = build_report(args.root, progress=not args.quiet)
+    paths = write_report(rep, args.out)
+    summary = rep.context["claims_summary"]
+    print(f"wrote {len(paths)} files into {args.out} ({len(rep.scenarios)} scenarios, "
+          f"{sum(len(r) for r in rep.results.values())} runs); thesis figures reproduced: "
+          f"{summary['reproduced']} of {summary['total']}")
+    print(f"open {args.out.rstrip('/')}/report.html")
+    return EXIT_OK
+
+
 _COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check,
              "generate": _cmd_generate, "regenerate": _cmd_regenerate,
-             "simulate": _cmd_simulate, "compare": _cmd_compare, "validate": _cmd_validate}
+             "simulate": _cmd_simulate, "compare": _cmd_compare, "validate": _cmd_validate,
+             "report": _cmd_report}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

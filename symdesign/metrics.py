@@ -29,10 +29,13 @@ steady_state_error : float
     Time-weighted mean of ``|e|`` over the last 10 % of the duration.
 reversal_error : float or None
     The largest ``|e|`` within ``± reversal_window`` seconds of any velocity reversal
-    of the *reference* (an instant where ``dr/dt`` changes sign, see
-    :func:`reversal_times`; for ``A sin(w t)`` they are ``(k + 1/2) pi / w``).
-    ``None`` when the reference does not reverse during the run (step, ramp, a short
-    sine).
+    of the *reference motion* (:func:`velocity_reversal_times`): in the position loop
+    an instant where ``dr/dt`` changes sign (:func:`reversal_times`; for
+    ``A sin(w t)`` they are ``(k + 1/2) pi / w``), in the velocity loop, whose
+    reference *is* the velocity, an instant where ``r`` changes sign
+    (:func:`sign_changes`; ``k pi / w``, ``k >= 1``).  This is where Coulomb friction
+    flips and the body may stick.  ``None`` when the reference motion does not reverse
+    during the run (step, ramp, a short sine).
 peak_force : float
     ``max |u|``, the motor force (dense).
 peak_command : float
@@ -92,6 +95,8 @@ __all__ = [
     "itae",
     "steady_state_error",
     "reversal_times",
+    "sign_changes",
+    "velocity_reversal_times",
     "reversal_error",
     "peak_force",
     "peak_command",
@@ -262,13 +267,49 @@ def reversal_times(t: np.ndarray, r: np.ndarray) -> np.ndarray:
     return ta + (tb - ta) * sa / (sa - sb)
 
 
+def sign_changes(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Instants where ``x`` changes sign, linearly interpolated between dense points.
+
+    Points where ``x`` is zero (to ``1e-12`` of its largest magnitude) are skipped, so
+    a sine that starts at ``0`` does not reverse at ``t = 0``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 4.0, 40001)
+    >>> np.round(sign_changes(t, 3 * np.sin(2 * t)), 6)
+    array([1.570796, 3.141593])
+    >>> sign_changes(t, np.ones_like(t)).size
+    0
+    """
+    t, x = _dense(t), _dense(x)
+    keep = np.isfinite(x)
+    t, x = t[keep], x[keep]
+    if x.size == 0:
+        return np.empty(0)
+    keep = np.abs(x) > 1e-12 * float(np.max(np.abs(x)))
+    t, x = t[keep], x[keep]
+    flips = np.flatnonzero(np.sign(x[:-1]) != np.sign(x[1:]))
+    xa, xb = x[flips], x[flips + 1]
+    ta, tb = t[flips], t[flips + 1]
+    return ta + (tb - ta) * xa / (xa - xb)
+
+
+def velocity_reversal_times(traj: Trajectory) -> np.ndarray:
+    """Where the reference motion's velocity reverses: :func:`sign_changes` of ``r`` in the
+    velocity loop, :func:`reversal_times` (sign changes of ``dr/dt``) in the position loop."""
+    if traj.loop == "velocity":
+        return sign_changes(traj.t, traj.r)
+    return reversal_times(traj.t, traj.r)
+
+
 def reversal_error(traj: Trajectory, *, window: float = 0.1) -> float | None:
-    """Largest ``|e|`` within ``± window`` of a reference reversal; ``None`` without reversals."""
+    """Largest ``|e|`` within ``± window`` of a velocity reversal of the reference motion
+    (:func:`velocity_reversal_times`); ``None`` without reversals."""
     if not (math.isfinite(window) and window >= 0):
         raise ParameterError(f"reversal window {window!r} must be a non-negative number of seconds")
     t = _dense(traj.t)
     e = np.asarray(traj.error, dtype=float)
-    times = reversal_times(t, traj.r)
+    times = velocity_reversal_times(traj)
     if times.size == 0:
         return None
     worst = 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -183,23 +184,45 @@ def test_reversal_times_ignore_plateaus_and_zero_width_segments():
 
 @pytest.mark.parametrize("lag", [0.005, 0.02, -0.02])
 @pytest.mark.parametrize("window", [0.05, 0.1])
-def test_reversal_error_of_lagged_sine(lag, window):
-    # e = 2A sin(w lag / 2) cos(w (t - lag / 2)); around a reversal t_r its largest |e| is
-    # at the window's edge farthest from the zero of e at t_r + lag / 2.
+def test_reversal_error_of_lagged_sine_position(lag, window):
+    # Position loop: the motion reverses where dr/dt changes sign, t_r = (k + 1/2) pi / w.
+    # e = 2A sin(w lag / 2) cos(w (t - lag / 2)); around t_r its largest |e| is at the
+    # window's edge farthest from the zero of e at t_r + lag / 2.
     A, w = 3.0, 2.0
-    traj = lagged_sine(lag, amplitude=A, w=w, n=500001)
+    traj = replace(lagged_sine(lag, amplitude=A, w=w, n=500001), loop="position")
     expected = 2 * A * math.sin(w * abs(lag) / 2) * math.sin(w * (window + abs(lag) / 2))
     assert M.reversal_error(traj, window=window) == pytest.approx(expected, rel=1e-6)
 
 
-def test_reversal_error_picks_the_worst_reversal_and_none_without_reversal():
+@pytest.mark.parametrize("lag", [0.005, 0.02, -0.02])
+def test_reversal_error_of_lagged_sine_velocity(lag):
+    # Velocity loop: r is the velocity, which reverses where r changes sign, t_r = k pi / w;
+    # there |e| = |2A sin(w lag / 2) cos(w (t - lag / 2))| peaks at t_r + lag / 2, inside the window.
+    A, w = 3.0, 2.0
+    traj = lagged_sine(lag, amplitude=A, w=w, n=500001)
+    assert traj.loop == "velocity"
+    times = M.velocity_reversal_times(traj)
+    np.testing.assert_allclose(times, math.pi / w * np.arange(1, times.size + 1), atol=1e-9)
+    assert times.size >= 2
+    assert M.reversal_error(traj) == pytest.approx(2 * A * math.sin(w * abs(lag) / 2), rel=1e-6)
+
+
+def test_sign_changes_skip_zeros_and_interpolate():
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    assert M.sign_changes(t, np.array([0.0, 1.0, -1.0, 0.0, -2.0])).tolist() == [1.5]
+    assert M.sign_changes(t, np.array([0.0, 1.0, 0.0, 1.0, 3.0])).size == 0
+    assert M.sign_changes(t, np.zeros(5)).size == 0
+
+
+@pytest.mark.parametrize("loop, at", [("position", 3 * math.pi / 4), ("velocity", math.pi)])
+def test_reversal_error_picks_the_worst_reversal_and_none_without_reversal(loop, at):
     t = np.linspace(0.0, 5.0, 50001)
     r = np.sin(2 * t)
-    bump = 0.3 * np.exp(-(((t - 3 * math.pi / 4) / 0.01) ** 2))  # glitch at the 2nd reversal
-    traj = make_traj(t, r, r - bump)
+    bump = 0.3 * np.exp(-(((t - at) / 0.01) ** 2))  # glitch at the 2nd reversal
+    traj = make_traj(t, r, r - bump, loop=loop)
     assert M.reversal_error(traj) == pytest.approx(0.3, rel=1e-4)
     assert M.reversal_error(first_order()) is None
-    assert M.reversal_error(make_traj(t, t, t)) is None
+    assert M.reversal_error(make_traj(t, t, t, loop=loop)) is None
 
 
 # -- peaks, ripple, stick time, events ----------------------------------------------------
