@@ -1,12 +1,12 @@
 # Two entry points (see README):
-#   make run   set up .venv and run the main job on the thesis's example designs
+#   make run   set up .venv, design and check the thesis's examples, regenerate generated/, write report/
 #   make test  set up .venv and run the test suite (what CI runs, via .ci/run)
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 EXAMPLES = $(sort $(filter-out examples/generated.toml,$(wildcard examples/*.toml)))
 
-.PHONY: run test bench setup clean
+.PHONY: run test bench notebooks setup clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,9 +23,13 @@ run: setup
 	  $(BIN)/symdesign check $$f || exit $$?; \
 	done
 	$(BIN)/symdesign regenerate
+	$(BIN)/symdesign report --out report
 
 test: setup
 	$(BIN)/python -m pytest
+
+notebooks: setup
+	$(BIN)/python -m pytest -q tests/test_notebooks.py
 
 bench: setup
 	$(BIN)/python benchmarks/bench_design.py
@@ -33,4 +37,4 @@ bench: setup
 	$(BIN)/python benchmarks/bench_simulate.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .hypothesis report
