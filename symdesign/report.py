@@ -82,7 +82,7 @@ def build_report(root: str | Path = ".", *, scenarios: Iterable[ScenarioSpec] | 
     ``progress`` shows a progress bar (tqdm, on stderr) while the runs go.
     """
     specs = scenario_grid() if scenarios is None else list(scenarios)
-    for loop in {s.loop for s in specs}:
+    for loop in dict.fromkeys(s.loop for s in specs):
         path = Path(root) / BASE_CONFIGS[loop]
         if not path.is_file():
             raise ConfigError(f"the report reads {BASE_CONFIGS[loop]!r} under the folder {str(root)!r}, "
