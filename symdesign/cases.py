@@ -83,6 +83,9 @@ def validate(cfg: Config, controller: Any, *, duration: float = 0.5, tol: float 
     from .twin_law import twin_law
     d = design(cfg)
     numeric = numeric_design(cfg.with_gains(Pv=d.Pv, Pp=d.Pp))
+    if d.effort is not None:
+        # Effort-limited deadbeat: the law's N1, Q1 are the chosen free parameters' solution.
+        numeric = {**numeric, "N1": d.N1, "Q1": d.Q1}
     twin = twin_law(cfg, numeric)
     twin_gains = Gains(K=tuple(numeric["K"]), Pv=numeric["Pv"], Pp=numeric["Pp"])
     out = {}

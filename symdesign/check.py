@@ -18,7 +18,7 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -102,8 +102,13 @@ def compare(cfg: Config, *, tol: float = 1e-9) -> Report:
     """Design ``cfg`` symbolically and numerically and compare every quantity.
 
     Gains chosen automatically on the symbolic side are handed to the twin, so both
-    designs use the same ``Pv``/``Pp``.
+    designs use the same ``Pv``/``Pp``.  With ``[design] peak_command``/``peak_force``
+    the minimal-degree design is compared (the effort-limited ``N1``, ``Q1`` add free
+    parameters chosen numerically, :mod:`symdesign.effort`; ``tests/test_effort.py``
+    checks them independently).
     """
+    if cfg.design.peak_command is not None or cfg.design.peak_force is not None:
+        cfg = replace(cfg, design=replace(cfg.design, peak_command=None, peak_force=None))
     sym = design(cfg)
     twin = numeric_design(cfg.with_gains(Pv=sym.Pv, Pp=sym.Pp))
     values = sym.to_dict()

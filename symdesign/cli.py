@@ -17,6 +17,8 @@
     The four cases of DESIGN.md section 7 in one figure and one metrics table.
 ``symdesign validate CONFIG.toml [--controller FILE.py] [--duration S] [--tol 1e-8] [--json]``
     Generated controller against the numeric twin's law; exit status 1 above the tolerance.
+``symdesign effort CONFIG.toml [--set ...] [--json]``
+    Effort-limited deadbeat: settling samples and peaks of each tracking degree.
 
 Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
 """
@@ -109,7 +111,47 @@ def build_parser() -> argparse.ArgumentParser:
     rg.add_argument("--out", default="generated", help="output folder (default generated)")
     rg.add_argument("--plan", default="examples/generated.toml",
                     help="the list of controllers (default examples/generated.toml)")
+    _effort_parser(sub, common)
     return p
+
+
+# ---------------------------------------------------------------- effort-limited deadbeat (issue 7)
+
+def _effort_parser(sub, common) -> None:
+    ef = sub.add_parser("effort", help="effort-limited deadbeat: settling samples and peak command/force "
+                        "of each tracking degree")
+    common(ef)
+    ef.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _cmd_effort(args) -> int:
+    from .effort import chosen_row, table_of
+    cfg = load_config(args.config, args.overrides)
+    tab = table_of(cfg)
+    if tab.peak_command_limit is not None or tab.peak_force_limit is not None:
+        chosen_row(tab)                        # no degree meets the limit: the one-line error
+    if args.json:
+        print(json.dumps(_clean(tab.to_dict()), indent=2, sort_keys=True))
+        return EXIT_OK
+    limits = [f"{k} <= {v:g}" for k, v in (("peak command", tab.peak_command_limit),
+                                          ("peak force", tab.peak_force_limit)) if v is not None]
+    print(f"{cfg.design.loop} loop, {cfg.reference.kind} reference: minimise the {tab.objective}"
+          + (f" (limit {', '.join(limits)})" if limits else " (no limit set)")
+          + f" over {tab.horizon} samples")
+    print(f"{'extra':>5} {'deg N1, Q1':>11} {'settling samples':>17} {'peak command':>13} "
+          f"{'peak force':>11} {'meets limit':>12}")
+    for r in tab.rows:
+        meets = "-" if r.meets_limit is None else ("yes" if r.meets_limit else "no")
+        print(f"{r.extra_degree:>5} {str(list(r.tracking_degrees)):>11} {r.settling_samples:>17} "
+              f"{r.peak_command:>13.5g} {r.peak_force:>11.5g} {meets:>12}")
+    if tab.chosen is not None:
+        print(f"chosen: extra degree {tab.chosen.extra_degree} (deg N1, deg Q1 = "
+              f"{list(tab.chosen.tracking_degrees)}); design and generate use it")
+    print("peak force: continuous inner loop on the linear model of Tf, "
+          f"{cfg.design.inner_ratio} points per sample")
+    return EXIT_OK
+
+# ---------------------------------------------------------------- end of effort-limited deadbeat
 
 
 def _clean(obj: Any) -> Any:
@@ -346,7 +388,8 @@ def _cmd_validate(args) -> int:
 
 _COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check,
              "generate": _cmd_generate, "regenerate": _cmd_regenerate,
-             "simulate": _cmd_simulate, "compare": _cmd_compare, "validate": _cmd_validate}
+             "simulate": _cmd_simulate, "compare": _cmd_compare, "validate": _cmd_validate,
+             "effort": _cmd_effort}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

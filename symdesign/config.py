@@ -73,6 +73,15 @@ class DesignOptions:
     tracking_degrees: tuple[int, int] | None = None
     feedback_degrees: tuple[int, int] | None = None
     inner_sample_time: float | None = None
+    # Effort-limited deadbeat (symdesign.effort); None: not set.
+    peak_command: float | None = None
+    peak_force: float | None = None
+    max_extra_degree: int | None = None
+
+    @property
+    def extra_degree_limit(self) -> int:
+        """``max_extra_degree``, default 4: how far the effort search raises the tracking degrees."""
+        return MAX_EXTRA_DEGREE_DEFAULT if self.max_extra_degree is None else self.max_extra_degree
 
     @property
     def inner_period(self) -> float:
@@ -185,6 +194,8 @@ _TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference"
                             "limits": Limits}
 #: Default inner samples per outer sample.
 INNER_RATIO_DEFAULT = 20
+#: Default of ``[design] max_extra_degree`` (effort-limited deadbeat).
+MAX_EXTRA_DEGREE_DEFAULT = 4
 VALID_KEYS: dict[str, tuple[str, ...]] = {
     name: tuple(f.name for f in cls.__dataclass_fields__.values()) for name, cls in _TABLES.items()
 }
@@ -345,7 +356,31 @@ def _design(values: dict[str, Any]) -> DesignOptions:
                 f"design.sample_time = {out['sample_time']!r} a whole number of times "
                 f"(for example {out['sample_time'] / INNER_RATIO_DEFAULT:g})")
         out["inner_sample_time"] = ti
+    out.update(_effort(values, out))
     return DesignOptions(**out)
+
+
+def _effort(values: dict[str, Any], out: dict[str, Any]) -> dict[str, Any]:
+    """The effort-limited deadbeat keys: ``peak_command``, ``peak_force``, ``max_extra_degree``."""
+    eff: dict[str, Any] = {}
+    for key in ("peak_command", "peak_force"):
+        if key in values:
+            eff[key] = _positive("design", key, values[key], "; leave it out for no limit")
+    if "max_extra_degree" in values:
+        k = values["max_extra_degree"]
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= 20:
+            raise ConfigError(f"design.max_extra_degree = {k!r} must be an integer from 0 to 20 "
+                              f"(default {MAX_EXTRA_DEGREE_DEFAULT})")
+        eff["max_extra_degree"] = k
+    if eff.keys() & {"peak_command", "peak_force"}:
+        if out["controller"] != "deadbeat":
+            raise ConfigError(f"design.peak_command/peak_force limit a deadbeat command, but "
+                              f"design.controller = {out['controller']!r}; set it to 'deadbeat'")
+        if out["tracking_degrees"] is not None:
+            raise ConfigError(f"design.tracking_degrees = {list(out['tracking_degrees'])} and "
+                              "design.peak_command/peak_force both choose the tracking degrees; leave "
+                              "design.tracking_degrees out (the search starts at the minimal degrees)")
+    return eff
 
 
 def _limits(values: dict[str, Any]) -> Limits:

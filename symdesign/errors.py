@@ -13,6 +13,7 @@ __all__ = [
     "ParameterError",
     "NotCoprimeError",
     "DegreeError",
+    "EffortLimitError",
 ]
 
 
@@ -34,3 +35,7 @@ class NotCoprimeError(SymdesignError, ArithmeticError):
 
 class DegreeError(SymdesignError, ArithmeticError):
     """The requested degrees of a Diophantine solution admit no solution."""
+
+
+class EffortLimitError(ParameterError):
+    """No Diophantine degree (up to ``max_extra_degree``) meets a peak-command or peak-force limit."""

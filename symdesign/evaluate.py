@@ -91,6 +91,8 @@ class Design:
                 "placement_settling_time": placement_ts, "placement_overshoot": placement_po}
     tuning: dict[str, Any] | None = None
     sylvester_condition: dict[str, float] = field(default_factory=dict)
+    #: The effort-limited deadbeat table (:mod:`symdesign.effort`) when a peak limit is set.
+    effort: dict[str, Any] | None = None
 
     @property
     def T(self) -> float:
@@ -112,6 +114,7 @@ class Design:
             "controllable": self.controllable, "observable": self.observable,
             "tuning": self.tuning, "achieved": self.achieved,
             "sylvester_condition": self.sylvester_condition,
+            "effort": self.effort,
         }
 
     # -- python-control objects
@@ -191,6 +194,9 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
     ------
     NotCoprimeError
         ``Np`` shares a root with ``Dr`` or ``Dp``.
+    EffortLimitError
+        ``[design] peak_command`` / ``peak_force`` is set and no tracking degree up to
+        minimal + ``max_extra_degree`` meets it (:mod:`symdesign.effort`).
     ParameterError
         No gain meets the tuning criterion, or the numbers give a non-finite design.
     """
@@ -222,7 +228,7 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
         N1, Q1, N2, Dc = (_floats(outer[k]) for k in ("N1", "Q1", "N2", "Dc"))
     zeta = None if out["zeta"] is None else float(out["zeta"])
     wn = float(out["wn"])
-    return Design(
+    result = Design(
         config=cfg, zeta=zeta, wn=wn, K=_floats(out["K"]), Pv=float(numbers["Pv"]),
         Pp=float(numbers["Pp"]) if dsg.loop == "position" else None,
         target=_floats(out["target"]), Tf_num=Tf_num, Tf_den=Tf_den,
@@ -232,3 +238,7 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
         tuning=tune, sylvester_condition=cond, _derivation=der, _numbers=numbers,
         **{m: [_floats(row) for row in out[m]] for m in ("A", "B", "C", "D")},
     )
+    if dsg.peak_command is not None or dsg.peak_force is not None:
+        from .effort import effort_limited
+        return effort_limited(result)
+    return result
