@@ -13,8 +13,9 @@
 ``symdesign simulate CONFIG.toml [--disturbance none|step|sine] [--duration S]``
 ``[--inner continuous|digital] [--json] [--trace FILE.csv] [--plot FILE.png]``
     Simulate the generated controller on the true plant (exact stick-slip); metrics.
-``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json]``
-    The four cases of DESIGN.md section 7 in one figure and one metrics table.
+``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json] [--baselines]``
+    The four cases of DESIGN.md section 7 in one figure and one metrics table
+    (``--baselines``: and the PID baselines; ``simulate --controller pid|pid_ff`` runs one).
 ``symdesign validate CONFIG.toml [--controller FILE.py] [--duration S] [--tol 1e-8] [--json]``
     Generated controller against the numeric twin's law; exit status 1 above the tolerance.
 ``symdesign effort CONFIG.toml [--set ...] [--json]``
@@ -112,7 +113,32 @@ def build_parser() -> argparse.ArgumentParser:
     rg.add_argument("--plan", default="examples/generated.toml",
                     help="the list of controllers (default examples/generated.toml)")
     _effort_parser(sub, common)
+    _baseline_flags(sm, cp)
     return p
+
+
+# ---------------------------------------------------------------- PID baselines (issue 7)
+
+def _baseline_flags(simulate_parser, compare_parser) -> None:
+    simulate_parser.add_argument(
+        "--controller", default="generated", choices=("generated", "pid", "pid_ff"),
+        help="generated (the design's generated controller, default), pid (the high-gain PID "
+             "baseline) or pid_ff (PID + Coulomb friction feedforward); the PIDs run at the inner "
+             "rate Ti on the force u, so --inner does not apply to them")
+    compare_parser.add_argument("--baselines", action="store_true",
+                                help="add the PID baselines pid and pid_ff beside the four cases")
+
+
+def _baseline_runs(cfg, sc, kinds: tuple[str, ...] = ("pid", "pid_ff")) -> dict[str, Any]:
+    """Trajectories of the PID baselines ``kinds`` on ``cfg`` (digital slot, at ``Ti``)."""
+    from dataclasses import replace
+
+    from .pid import pid_controller
+    from .simulator import simulate
+    return {kind: simulate(cfg, pid_controller(cfg, kind), replace(sc, inner="digital"))
+            for kind in kinds}
+
+# ---------------------------------------------------------------- end of PID baselines
 
 
 # ---------------------------------------------------------------- effort-limited deadbeat (issue 7)
@@ -299,14 +325,19 @@ def _cmd_simulate(args) -> int:
     from .simulator import simulate
     sc = _scenario(args)
     cfg = load_config(args.config, args.overrides)
-    tr = simulate(cfg, generated_controller(cfg), sc)
+    if args.controller == "generated":
+        tr = simulate(cfg, generated_controller(cfg), sc)
+    else:
+        tr = _baseline_runs(cfg, sc, (args.controller,))[args.controller]
     m = metrics(tr, reference_kind=cfg.reference.kind)
     if args.trace:
         _write_trace(args.trace, tr)
     if args.plot:
         from .plots import plot_response
-        plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {cfg.design.friction}, "
-                      f"{cfg.design.controller}, {cfg.reference.kind}, disturbance {sc.disturbance}")
+        what = (f"{cfg.design.friction}, {cfg.design.controller}" if args.controller == "generated"
+                else args.controller)
+        plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {what}, "
+                      f"{cfg.reference.kind}, disturbance {sc.disturbance}")
     if args.json:
         print(json.dumps(_clean(m), indent=2, sort_keys=True))
     else:
@@ -350,6 +381,10 @@ def _cmd_compare(args) -> int:
         tr = simulate(cfg, generated_controller(cfg), sc)
         trajs[f"case {case}"] = tr
         rows[f"case {case}"] = metrics(tr, reference_kind=cfg.reference.kind)
+    if args.baselines:
+        for kind, tr in _baseline_runs(base, sc).items():
+            trajs[kind] = tr
+            rows[kind] = metrics(tr, reference_kind=base.reference.kind)
     if args.plot:
         from .plots import plot_compare
         plot_compare(trajs, args.plot, title=f"{base.design.loop} loop, {base.reference.kind}, "
