@@ -183,3 +183,46 @@ def test_effort_needs_a_deadbeat_design():
     d = design(load_config(f"{EX}/velocity_settling.toml", ["design.controller=pole_placement"]))
     with pytest.raises(ConfigError, match="deadbeat"):
         effort_table(d)
+
+
+@pytest.mark.parametrize("example, sets", [("velocity_settling", []), ("position_settling", [])])
+def test_the_optimum_matches_an_independent_null_space_program(example, sets):
+    """The same minimax over every solution of the raised-degree Sylvester system,
+    parameterised by its numeric null space (not by ``Dr t``), reaches the same peak."""
+    from scipy.linalg import null_space
+    from scipy.optimize import linprog
+    from scipy.signal import lfilter
+
+    from symdesign.diophantine import sylvester_array
+    d = design(load_config(f"{EX}/{example}.toml", sets))
+    tab = effort_table(d, max_extra_degree=3)
+    impulse = np.zeros(tab.horizon)
+    impulse[0] = 1.0
+    for r in tab.rows[1:]:
+        nx, ny = r.tracking_degrees
+        M = sylvester_array(d.Np, d.Dr, nx, ny)
+        rhs = np.zeros(M.shape[0])
+        rhs[0] = 1.0
+        zp = np.linalg.lstsq(M, rhs, rcond=None)[0]
+        N = null_space(M)
+        assert N.shape[1] == r.extra_degree
+
+        def command(z, nx=nx):
+            return lfilter(np.convolve(np.convolve(d.Dp, z[: nx + 1]), d.Nr), d.Dr, impulse)
+        c_p = command(zp)
+        C = np.column_stack([command(zp + N[:, j]) - c_p for j in range(N.shape[1])])
+        k = N.shape[1]
+        ones = -np.ones((C.shape[0], 1))
+        res = linprog(np.r_[np.zeros(k), 1.0],
+                      A_ub=np.vstack([np.hstack([C, ones]), np.hstack([-C, ones])]),
+                      b_ub=np.r_[-c_p, c_p], bounds=[(None, None)] * k + [(0, None)], method="highs")
+        assert res.status == 0
+        assert res.x[-1] == pytest.approx(r.peak_command, rel=1e-7)
+
+
+def test_generated_controller_holds_the_chosen_polynomials():
+    cfg = load_config(f"{EX}/velocity_settling.toml", ["design.peak_command=1.2"])
+    row = table_of(cfg).chosen
+    ctl = generated_controller(cfg)
+    assert ctl.outer_step(1.0, 0.0) == pytest.approx(row.N1[0], rel=1e-12)
+    assert len(design(cfg).N1) == len(row.N1) == 3
