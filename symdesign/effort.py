@@ -56,13 +56,12 @@ import scipy.linalg
 import scipy.signal
 from scipy.optimize import linprog
 
+from .config import MAX_EXTRA_DEGREE_DEFAULT as MAX_EXTRA_DEGREE  # noqa: F401  (re-exported)
 from .errors import ConfigError, EffortLimitError, ParameterError
 
-__all__ = ["EffortRow", "EffortTable", "effort_table", "table_of", "effort_limited", "MAX_EXTRA_DEGREE",
-           "identity_residual", "chosen_row"]
+__all__ = ["EffortRow", "EffortTable", "effort_table", "table_of", "minimal_design", "true_plant",
+           "effort_limited", "chosen_row", "identity_residual", "MAX_EXTRA_DEGREE"]
 
-#: Default of ``[design] max_extra_degree``.
-MAX_EXTRA_DEGREE = 4
 #: Coefficients below this fraction of a polynomial's largest one count as zero.
 _ZERO = 1e-12
 
@@ -307,13 +306,36 @@ def _minimax(c0, u0, cols_c, cols_u, wc, wu) -> np.ndarray:
     return np.asarray(res.x[:k], dtype=float)
 
 
+def minimal_design(cfg):
+    """The minimal-degree design of ``cfg`` (its peak limits ignored)."""
+    from .evaluate import design
+    return design(replace(cfg, design=replace(cfg.design, peak_command=None, peak_force=None)))
+
+
 def table_of(cfg) -> EffortTable:
     """The effort table of configuration ``cfg`` with its own limits (what
     ``symdesign effort`` prints); the limits are not enforced here."""
-    from .evaluate import design
     dsg = cfg.design
-    free = replace(cfg, design=replace(dsg, peak_command=None, peak_force=None))
-    return effort_table(design(free), peak_command=dsg.peak_command, peak_force=dsg.peak_force)
+    return effort_table(minimal_design(cfg), peak_command=dsg.peak_command, peak_force=dsg.peak_force)
+
+
+def true_plant(cfg, tab: EffortTable, *, duration: float = 0.5) -> list[dict[str, Any]]:
+    """Each row's generated controller simulated on the true Coulomb plant (continuous
+    inner loop, no disturbance): ``settling_time``, ``peak_command``, ``peak_force``.
+
+    The limits are met on the linear model; on the true plant the feedback ``N2 y``
+    sees the friction, so the peaks differ (this is how much).
+    """
+    from .metrics import metrics
+    from .runtime import generated_controller
+    from .simulator import Scenario, simulate
+    d = minimal_design(cfg)
+    out = []
+    for row in tab.rows:
+        ctl = generated_controller(cfg, design=replace(d, N1=row.N1, Q1=row.Q1))
+        m = metrics(simulate(cfg, ctl, Scenario(duration=duration)), reference_kind=cfg.reference.kind)
+        out.append({k: m[k] for k in ("settling_time", "peak_command", "peak_force")})
+    return out
 
 
 def effort_limited(d):

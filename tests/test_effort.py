@@ -226,3 +226,15 @@ def test_generated_controller_holds_the_chosen_polynomials():
     ctl = generated_controller(cfg)
     assert ctl.outer_step(1.0, 0.0) == pytest.approx(row.N1[0], rel=1e-12)
     assert len(design(cfg).N1) == len(row.N1) == 3
+
+
+def test_effort_true_plant_columns(capsys):
+    """--true-plant simulates each degree on the Coulomb plant; for the position loop the
+    linear model's peak force predicts it to within about Fc."""
+    code, out, _ = run(capsys, "effort", f"{EX}/position_settling.toml", "--set",
+                       "design.max_extra_degree=2", "--true-plant", "0.2", "--json")
+    data = json.loads(out)
+    assert code == 0 and len(data["rows"]) == 3
+    for row in data["rows"]:
+        assert set(row["true_plant"]) == {"settling_time", "peak_command", "peak_force"}
+        assert abs(row["true_plant"]["peak_force"] - row["peak_force"]) <= 1.5 * 0.28
