@@ -238,3 +238,13 @@ def test_effort_true_plant_columns(capsys):
     for row in data["rows"]:
         assert set(row["true_plant"]) == {"settling_time", "peak_command", "peak_force"}
         assert abs(row["true_plant"]["peak_force"] - row["peak_force"]) <= 1.5 * 0.28
+
+
+def test_check_and_validate_accept_an_effort_limited_design():
+    from symdesign.cases import validate
+    from symdesign.check import compare
+    cfg = load_config(f"{EX}/position_settling.toml", ["design.peak_force=30"])
+    assert compare(cfg).ok
+    rep = validate(cfg, generated_controller(cfg), duration=0.1, inners=("continuous",),
+                   disturbances=("none",))
+    assert rep.ok, rep.differences
