@@ -13,12 +13,15 @@
 ``symdesign simulate CONFIG.toml [--disturbance none|step|sine] [--duration S]``
 ``[--inner continuous|digital] [--json] [--trace FILE.csv] [--plot FILE.png]``
     Simulate the generated controller on the true plant (exact stick-slip); metrics.
-``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json]``
-    The four cases of DESIGN.md section 7 in one figure and one metrics table.
+``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json] [--baselines]``
+    The four cases of DESIGN.md section 7 in one figure and one metrics table
+    (``--baselines``: and the PID baselines; ``simulate --controller pid|pid_ff`` runs one).
 ``symdesign report [--out report] [--root .] [--quiet]``
     The thesis's chapter 3 (48 runs) as ``report.html`` with figures, ``report.json``.
 ``symdesign validate CONFIG.toml [--controller FILE.py] [--duration S] [--tol 1e-8] [--json]``
     Generated controller against the numeric twin's law; exit status 1 above the tolerance.
+``symdesign effort CONFIG.toml [--set ...] [--json] [--true-plant S]``
+    Effort-limited deadbeat: settling samples and peaks of each tracking degree.
 
 Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
 """
@@ -116,7 +119,93 @@ def build_parser() -> argparse.ArgumentParser:
     rg.add_argument("--out", default="generated", help="output folder (default generated)")
     rg.add_argument("--plan", default="examples/generated.toml",
                     help="the list of controllers (default examples/generated.toml)")
+    _effort_parser(sub, common)
+    _baseline_flags(sm, cp)
     return p
+
+
+# ---------------------------------------------------------------- PID baselines (issue 7)
+
+def _baseline_flags(simulate_parser, compare_parser) -> None:
+    simulate_parser.add_argument(
+        "--controller", default="generated", choices=("generated", "pid", "pid_ff"),
+        help="generated (the design's generated controller, default), pid (the high-gain PID "
+             "baseline) or pid_ff (PID + Coulomb friction feedforward); the PIDs run at the inner "
+             "rate Ti on the force u, so --inner does not apply to them")
+    compare_parser.add_argument("--baselines", action="store_true",
+                                help="add the PID baselines pid and pid_ff beside the four cases")
+
+
+def _baseline_runs(cfg, sc, kinds: tuple[str, ...] = ("pid", "pid_ff")) -> dict[str, Any]:
+    """Trajectories of the PID baselines ``kinds`` on ``cfg`` (digital slot, at ``Ti``)."""
+    from dataclasses import replace
+
+    from .pid import pid_controller
+    from .simulator import simulate
+    return {kind: simulate(cfg, pid_controller(cfg, kind), replace(sc, inner="digital"))
+            for kind in kinds}
+
+# ---------------------------------------------------------------- end of PID baselines
+
+
+# ---------------------------------------------------------------- effort-limited deadbeat (issue 7)
+
+def _effort_parser(sub, common) -> None:
+    ef = sub.add_parser("effort", help="effort-limited deadbeat: settling samples and peak command/force "
+                        "of each tracking degree")
+    common(ef)
+    ef.add_argument("--json", action="store_true", help="print JSON")
+    ef.add_argument("--true-plant", metavar="S", type=float, default=None,
+                    help="also simulate each degree's generated controller for S seconds on the true "
+                         "Coulomb plant (continuous inner loop) and report its settling time and peaks")
+
+
+def _cmd_effort(args) -> int:
+    from .effort import chosen_row, table_of, true_plant
+    cfg = load_config(args.config, args.overrides)
+    tab = table_of(cfg)
+    if tab.peak_command_limit is not None or tab.peak_force_limit is not None:
+        chosen_row(tab)                        # no degree meets the limit: the one-line error
+    sims = None
+    if args.true_plant is not None:
+        if not (args.true_plant > 0 and math.isfinite(args.true_plant)):
+            raise SymdesignError(f"--true-plant {args.true_plant!r} must be a positive number of seconds")
+        sims = true_plant(cfg, tab, duration=args.true_plant)
+    if args.json:
+        data = tab.to_dict()
+        if sims is not None:
+            for row, sim in zip(data["rows"], sims):
+                row["true_plant"] = sim
+        print(json.dumps(json_safe(data), indent=2, sort_keys=True))
+        return EXIT_OK
+    limits = [f"{k} <= {v:g}" for k, v in (("peak command", tab.peak_command_limit),
+                                          ("peak force", tab.peak_force_limit)) if v is not None]
+    print(f"{cfg.design.loop} loop, {cfg.reference.kind} reference: minimise the {tab.objective}"
+          + (f" (limit {', '.join(limits)})" if limits else " (no limit set)")
+          + f" over {tab.horizon} samples")
+    head = (f"{'extra':>5} {'deg N1, Q1':>11} {'settling samples':>17} {'peak command':>13} "
+            f"{'peak force':>11} {'meets limit':>12}")
+    if sims is not None:
+        head += f" | true plant: {'settling [s]':>12} {'peak command':>13} {'peak force':>11}"
+    print(head)
+    for i, r in enumerate(tab.rows):
+        meets = "-" if r.meets_limit is None else ("yes" if r.meets_limit else "no")
+        line = (f"{r.extra_degree:>5} {str(list(r.tracking_degrees)):>11} {r.settling_samples:>17} "
+                f"{r.peak_command:>13.5g} {r.peak_force:>11.5g} {meets:>12}")
+        if sims is not None:
+            sim = sims[i]
+            line += (f" | {'':>11} {sim['settling_time']:>12.4g} {sim['peak_command']:>13.5g} "
+                     f"{sim['peak_force']:>11.5g}")
+        print(line)
+    if tab.chosen is not None:
+        print(f"chosen: extra degree {tab.chosen.extra_degree} (deg N1, deg Q1 = "
+              f"{list(tab.chosen.tracking_degrees)}); design and generate use it")
+    print("settling samples and peaks: the linear model of Tf, continuous inner loop (force at "
+          f"{cfg.design.inner_ratio} points per sample)"
+          + ("; true plant: exact Coulomb stick-slip, continuous inner loop" if sims is not None else ""))
+    return EXIT_OK
+
+# ---------------------------------------------------------------- end of effort-limited deadbeat
 
 
 def _fmt_poly(c: list[float] | None) -> str:
@@ -253,14 +342,19 @@ def _cmd_simulate(args) -> int:
     from .simulator import simulate
     sc = _scenario(args)
     cfg = load_config(args.config, args.overrides)
-    tr = simulate(cfg, generated_controller(cfg), sc)
+    if args.controller == "generated":
+        tr = simulate(cfg, generated_controller(cfg), sc)
+    else:
+        tr = _baseline_runs(cfg, sc, (args.controller,))[args.controller]
     m = metrics(tr, reference_kind=cfg.reference.kind)
     if args.trace:
         _write_trace(args.trace, tr)
     if args.plot:
         from .plots import plot_response
-        plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {cfg.design.friction}, "
-                      f"{cfg.design.controller}, {cfg.reference.kind}, disturbance {sc.disturbance}")
+        what = (f"{cfg.design.friction}, {cfg.design.controller}" if args.controller == "generated"
+                else args.controller)
+        plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {what}, "
+                      f"{cfg.reference.kind}, disturbance {sc.disturbance}")
     if args.json:
         print(json.dumps(json_safe(m), indent=2, sort_keys=True))
     else:
@@ -304,6 +398,10 @@ def _cmd_compare(args) -> int:
         tr = simulate(cfg, generated_controller(cfg), sc)
         trajs[f"case {case}"] = tr
         rows[f"case {case}"] = metrics(tr, reference_kind=cfg.reference.kind)
+    if args.baselines:
+        for kind, tr in _baseline_runs(base, sc).items():
+            trajs[kind] = tr
+            rows[kind] = metrics(tr, reference_kind=base.reference.kind)
     if args.plot:
         from .plots import plot_compare
         plot_compare(trajs, args.plot, title=f"{base.design.loop} loop, {base.reference.kind}, "
@@ -355,7 +453,7 @@ def _cmd_report(args) -> int:
 _COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check,
              "generate": _cmd_generate, "regenerate": _cmd_regenerate,
              "simulate": _cmd_simulate, "compare": _cmd_compare, "validate": _cmd_validate,
-             "report": _cmd_report}
+             "report": _cmd_report, "effort": _cmd_effort}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
