@@ -36,6 +36,8 @@ __all__ = [
     "config_from_dict",
     "apply_override",
     "VALID_KEYS",
+    "PLANT_MODELS",
+    "PLANT_MODEL_KEYS",
 ]
 
 LOOPS = ("velocity", "position")
@@ -44,15 +46,36 @@ METHODS = ("settling", "itae")
 CONTROLLERS = ("deadbeat", "pole_placement")
 DEADBEAT_MODELS = ("design", "viscous")
 REFERENCE_KINDS = ("step", "ramp", "sine")
+#: True-plant friction models of the simulator (``[plant] model``).
+PLANT_MODELS = ("coulomb", "stribeck", "dahl", "lugre")
+#: The dynamic-friction keys each true-plant model needs (besides ``J, Fc, Fv``).
+PLANT_MODEL_KEYS: dict[str, tuple[str, ...]] = {
+    "coulomb": (),
+    "stribeck": ("Fs", "vs"),
+    "dahl": ("sigma0",),
+    "lugre": ("Fs", "vs", "sigma0", "sigma1"),
+}
 
 
 @dataclass(frozen=True)
 class Plant:
-    """Physical plant ``J q'' + Fc sgn(q') + Fv q' = u + d``."""
+    """Physical plant ``J q'' + F = u + d``; ``model`` chooses the friction force ``F``.
+
+    ``"coulomb"`` (the default) is ``F = Fc sgn(q') + Fv q'`` with true sticking;
+    ``"stribeck"``, ``"dahl"`` and ``"lugre"`` use the static friction ``Fs``, the
+    Stribeck velocity ``vs`` and the bristle stiffness and damping ``sigma0``,
+    ``sigma1`` (README, "Dynamic friction models").  Only the simulator reads
+    ``model`` and those four keys: the design model stays ``[design] friction``.
+    """
 
     J: float
     Fc: float
     Fv: float
+    model: str = "coulomb"
+    Fs: float | None = None
+    vs: float | None = None
+    sigma0: float | None = None
+    sigma1: float | None = None
 
 
 @dataclass(frozen=True)
@@ -171,7 +194,12 @@ class Config:
         def clean(obj: Any) -> dict[str, Any]:
             return {k: (list(v) if isinstance(v, tuple) else v)
                     for k, v in asdict(obj).items() if v is not None}
-        return {"plant": clean(self.plant), "design": clean(self.design),
+        plant = clean(self.plant)
+        if plant["model"] == "coulomb":
+            # The default true plant is left out, so specs and manifests of existing
+            # designs stay byte-identical.
+            del plant["model"]
+        return {"plant": plant, "design": clean(self.design),
                 "reference": clean(self.reference), "limits": clean(self.limits)}
 
     def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
@@ -296,7 +324,47 @@ def _plant(values: dict[str, Any]) -> Plant:
         if v < 0:
             raise ParameterError(f"plant.{key} = {values[key]!r} is negative; friction must be >= 0")
         out[key] = v
+    out.update(_plant_model(values, out["Fc"]))
     return Plant(**out)
+
+
+def _plant_model(values: dict[str, Any], Fc: float) -> dict[str, Any]:
+    """``model`` and the dynamic-friction keys it needs (``PLANT_MODEL_KEYS``), checked."""
+    model = _choice("plant", "model", values.get("model", "coulomb"), PLANT_MODELS)
+    needed = PLANT_MODEL_KEYS[model]
+    uses = ", ".join(needed) if needed else "none of Fs, vs, sigma0, sigma1"
+    out: dict[str, Any] = {"model": model}
+    for key in ("Fs", "vs", "sigma0", "sigma1"):
+        if key in values and key not in needed:
+            raise ConfigError(f"plant.{key} is not used by plant.model = {model!r}, which uses "
+                              f"{uses}; leave it out or choose a model that uses it")
+    for key in needed:
+        if key not in values:
+            raise ConfigError(f"plant.{key} is missing; plant.model = {model!r} needs {uses}")
+    if "Fs" in values:
+        Fs = _number("plant", "Fs", values["Fs"])
+        if Fs < Fc:
+            raise ParameterError(f"static friction below Coulomb friction: plant.Fs = {values['Fs']!r} "
+                                 f"< plant.Fc = {Fc!r}; give Fs >= Fc")
+        if model == "lugre" and Fs <= 0:
+            raise ParameterError(f"plant.Fs = {values['Fs']!r} must be > 0 with model 'lugre' "
+                                 "(the bristles' steady-state friction Fc + (Fs - Fc) exp(-(v/vs)^2) "
+                                 "must be positive)")
+        out["Fs"] = Fs
+    if "vs" in values:
+        out["vs"] = _positive("plant", "vs", values["vs"], " (the Stribeck velocity)")
+    if "sigma0" in values:
+        out["sigma0"] = _positive("plant", "sigma0", values["sigma0"], " (the bristle stiffness)")
+    if "sigma1" in values:
+        s1 = _number("plant", "sigma1", values["sigma1"])
+        if s1 < 0:
+            raise ParameterError(f"plant.sigma1 = {values['sigma1']!r} is negative; the bristle "
+                                 "damping must be >= 0")
+        out["sigma1"] = s1
+    if model == "dahl" and Fc <= 0:
+        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'dahl' "
+                             "(the Dahl model divides by Fc)")
+    return out
 
 
 def _degrees(key: str, value: Any) -> tuple[int, int] | None:

@@ -181,6 +181,9 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
         The continuous inner loop's gains; default: the controller's own constants
         (:meth:`Gains.of`).
 
+    ``cfg.plant.model`` other than ``"coulomb"`` (Stribeck, Dahl, LuGre) is simulated
+    by :func:`symdesign.dynamic_simulator.simulate_dynamic`, with the same result type.
+
     Raises
     ------
     SimulationError
@@ -188,6 +191,9 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
     """
     if scenario.inner == "continuous" and gains is None:
         gains = Gains.of(controller)
+    if cfg.plant.model != "coulomb":           # Stribeck, Dahl, LuGre: nonlinear ODE path
+        from .dynamic_simulator import simulate_dynamic
+        return simulate_dynamic(cfg, controller, scenario, gains=gains)
     T = cfg.design.sample_time
     ratio = cfg.design.inner_ratio
     per_inner = max(1, math.ceil(scenario.resolution / ratio))
