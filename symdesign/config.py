@@ -346,10 +346,6 @@ def _plant_model(values: dict[str, Any], Fc: float) -> dict[str, Any]:
         if Fs < Fc:
             raise ParameterError(f"static friction below Coulomb friction: plant.Fs = {values['Fs']!r} "
                                  f"< plant.Fc = {Fc!r}; give Fs >= Fc")
-        if model == "lugre" and Fs <= 0:
-            raise ParameterError(f"plant.Fs = {values['Fs']!r} must be > 0 with model 'lugre' "
-                                 "(the bristles' steady-state friction Fc + (Fs - Fc) exp(-(v/vs)^2) "
-                                 "must be positive)")
         out["Fs"] = Fs
     if "vs" in values:
         out["vs"] = _positive("plant", "vs", values["vs"], " (the Stribeck velocity)")
@@ -364,6 +360,9 @@ def _plant_model(values: dict[str, Any], Fc: float) -> dict[str, Any]:
     if model == "dahl" and Fc <= 0:
         raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'dahl' "
                              "(the Dahl model divides by Fc)")
+    if model == "lugre" and Fc <= 0:
+        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'lugre' (the "
+                             "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")
     return out
 
 

@@ -177,6 +177,7 @@ def test_default_model_keeps_the_configuration_and_structure():
     (lugre(1e4) | {"sigma1": -1.0}, ParameterError, ["plant.sigma1", "negative"]),
     ({"model": "leuven"}, ConfigError, ["plant.model", "'lugre'"]),
     ({"model": "dahl", "sigma0": 1e4, "Fc": 0.0}, ParameterError, ["plant.Fc", "dahl"]),
+    (lugre(1e4) | {"Fc": 0.0}, ParameterError, ["plant.Fc = 0.0", "lugre"]),
 ])
 def test_bad_friction_parameters_name_the_value(plant, error, words):
     with pytest.raises(error) as exc:
