@@ -292,9 +292,10 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         atol[X] = 1e-8 * (plant.Fc if plant.model == "dahl" else max(plant.Fs, 1e-300) / plant.sigma0)
         sol = solve(plant.smooth_rhs, t0, t_end, zz, points, [ev], method="Radau",
                     jac=plant.smooth_jac, rtol=SMOOTH_RTOL, atol=atol)
-        for te in sol.t_events[0]:
-            if te > t0:
-                events.append((float(te), 0, 0))
+        for te, ze in zip(sol.t_events[0], sol.y_events[0]):
+            if te > t0:                            # a velocity reversal: from -sgn(v') to sgn(v')
+                new = int(np.sign(plant.smooth_rhs(te, ze)[V]))
+                events.append((float(te), -new, new))
         too_many(t_end)
         for tp, yp in zip(sol.t, np.asarray(sol.y).reshape(_N, -1).T):
             yield tp, yp, smooth_mode(yp)
