@@ -16,12 +16,14 @@ model but ``"coulomb"``; so metrics, plots and the command line work unchanged.
   stops at ``v = 0`` (an event, located by root finding on the dense output); at rest
   the body sticks while ``|u + d| <= Fs`` and breaks away when ``|u + d|`` reaches
   ``Fs`` (an event while sticking).  With ``Fs = Fc`` the ODE is Coulomb's linear one
-  and the result matches the exact simulator to about 1e-9.
+  and the result matches the exact simulator: 2.1e-8 at worst, 1.1e-10 or better in 23
+  of 24 scenarios (``examples/friction_accuracy.py``).
 - **Dahl** and **LuGre** are smooth ODEs (stiff for large ``sigma0``): integrated by
   ``Radau`` with the analytic Jacobian, ``rtol = 1e-8`` and an absolute tolerance
   scaled to the friction state (``1e-8 Fs / sigma0`` for the bristles).  They have no
   sticking mode: the recorded mode is the sign of ``v`` and each velocity reversal
-  (a located ``v = 0`` crossing) is an event.
+  (a located ``v = 0`` crossing) is an event.  The friction state starts at 0
+  (unloaded bristles), like the plant, which starts at rest.
 
 Examples
 --------
