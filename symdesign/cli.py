@@ -264,12 +264,18 @@ def _cmd_simulate(args) -> int:
     if args.plot:
         from .plots import plot_response
         plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {cfg.design.friction}, "
-                      f"{cfg.design.controller}, {cfg.reference.kind}, disturbance {sc.disturbance}")
+                      f"{cfg.design.controller}, {cfg.reference.kind}, disturbance {sc.disturbance}"
+                      + _plant_label(cfg))
     if args.json:
         print(json.dumps(_clean(m), indent=2, sort_keys=True))
     else:
         print(_metrics_table({"value": m}))
     return EXIT_OK
+
+
+def _plant_label(cfg) -> str:
+    """``", lugre plant"`` for a dynamic-friction true plant; nothing for Coulomb."""
+    return "" if cfg.plant.model == "coulomb" else f", {cfg.plant.model} plant"
 
 
 def _write_trace(path: str, tr) -> None:
@@ -311,7 +317,7 @@ def _cmd_compare(args) -> int:
     if args.plot:
         from .plots import plot_compare
         plot_compare(trajs, args.plot, title=f"{base.design.loop} loop, {base.reference.kind}, "
-                     f"disturbance {sc.disturbance}")
+                     f"disturbance {sc.disturbance}" + _plant_label(base))
     if args.json:
         print(json.dumps(_clean(rows), indent=2, sort_keys=True))
     else:
