@@ -17,6 +17,9 @@
     The four cases of DESIGN.md section 7 in one figure and one metrics table.
 ``symdesign validate CONFIG.toml [--controller FILE.py] [--duration S] [--tol 1e-8] [--json]``
     Generated controller against the numeric twin's law; exit status 1 above the tolerance.
+``symdesign sweep CONFIG.toml --vary NAME=±P% [...] --samples N [--seed S] [--out FILE]``
+``[...scenario flags...] [--workers N | --scheduler ADDRESS] [--json] [--plot FILE.png]``
+    Robustness sweep: the nominal design on perturbed true plants; resumable table.
 
 Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
 """
@@ -109,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     rg.add_argument("--out", default="generated", help="output folder (default generated)")
     rg.add_argument("--plan", default="examples/generated.toml",
                     help="the list of controllers (default examples/generated.toml)")
+    _add_sweep_parser(sub, common=common, scenario_flags=scenario_flags)
     return p
 
 
@@ -359,6 +363,69 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         return EXIT_OK
+
+
+# ------------------------------------------------------------------------------ sweep
+
+def _add_sweep_parser(sub, *, common, scenario_flags) -> None:
+    """The ``sweep`` subcommand (symdesign/sweep.py)."""
+    sw = sub.add_parser("sweep", help="robustness sweep: the nominal controller on perturbed plants")
+    common(sw)
+    scenario_flags(sw)
+    sw.add_argument("--vary", action="append", default=[], metavar="NAME=±P%",
+                    help="perturb a plant parameter (J, Fc, Fv): NAME=±P%%, NAME=+-P%% or "
+                         "NAME=LO:HI, uniform (repeatable)")
+    sw.add_argument("--samples", type=int, required=True, metavar="N", help="number of samples (>= 1)")
+    sw.add_argument("--seed", type=int, default=0, help="seed of numpy.random.default_rng (default 0)")
+    sw.add_argument("--out", metavar="FILE", help="the table, .csv or .parquet; an interrupted "
+                    "sweep resumes from it")
+    sw.add_argument("--workers", type=int, default=None,
+                    help="local processes (default: the number of CPUs; 1: this process)")
+    sw.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                    help="samples per task (default: about 4 tasks per worker, at most 64)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on this dask.distributed scheduler")
+    sw.add_argument("--settling-spec", type=float, default=None, metavar="S",
+                    help="seconds (default: design.settling_time)")
+    sw.add_argument("--overshoot-spec", type=float, default=None, metavar="P",
+                    help="percent (default: design.overshoot)")
+    sw.add_argument("--worst", type=int, default=5, metavar="K", help="worst cases listed per metric")
+    sw.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sw.add_argument("--plot", metavar="FILE.png", help="histograms and metrics against parameters")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _cmd_sweep(args) -> int:
+    from pathlib import Path
+
+    from .sweep import SweepSpec, parse_vary, run_sweep
+    from .sweep_summary import format_summary, plot_sweep, summarize
+    cfg = load_config(args.config, args.overrides)
+    spec = SweepSpec(cfg, tuple(parse_vary(t, cfg) for t in args.vary), samples=args.samples,
+                     seed=args.seed, scenario=_scenario(args), settling_spec=args.settling_spec,
+                     overshoot_spec=args.overshoot_spec)
+    if args.worst < 0:
+        raise SymdesignError(f"--worst {args.worst!r} must be >= 0")
+    if args.plot and not Path(args.plot).parent.is_dir():
+        raise SymdesignError(f"cannot write the plot {args.plot!r}: the folder "
+                             f"{str(Path(args.plot).parent)!r} does not exist")
+    try:
+        result = run_sweep(spec, out=args.out, workers=args.workers, chunk_size=args.chunk_size,
+                           scheduler=args.scheduler, progress=False if args.no_progress else None)
+    except KeyboardInterrupt:
+        where = f"; rerun the same command to resume from {args.out}" if args.out else ""
+        print(f"symdesign: interrupted{where}", file=sys.stderr)
+        return 130
+    summary = summarize(result, worst=args.worst)
+    if args.plot:
+        plot_sweep(result, args.plot)
+    if args.json:
+        print(json.dumps(_clean(summary), indent=2, sort_keys=True))
+    else:
+        print(format_summary(summary))
+    return EXIT_OK
+
+
+_COMMANDS["sweep"] = _cmd_sweep
 
 
 if __name__ == "__main__":  # pragma: no cover
