@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 89e8c5282f5d3e2811e688a2744b2f734b7951feb0d1d54cf9d3f999a863b764.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: dbc35a2bc26517abee88d84c9c412024d5700430bd8b12676d680841e517fe1b.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

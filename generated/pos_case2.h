@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: b9b7d68fb46b1f8f67440574801fa71ff138fae863e287d9cd83569289508b2a.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 8f1d472456be7a75468a7daaca5525b5483b718397e5b970c556877c3882affe.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

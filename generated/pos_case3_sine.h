@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 5eeb45f3919a6e65688bf8869a0c5eced8faa45cbbf9ec847f57f026d0980bf0.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: c5c6c281a52056d3452f8da436f712e70ae0a8e0b6cc9722cef48fbcc9a63411.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

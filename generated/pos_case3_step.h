@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: c823cda749db24af42928dc573c791d3de783908c5d4880d8661fc4413159182.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 0e361eddd721fb50a6281252c069910d1a3f15f01231ba0b1bec4df823a56148.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 94b33347a495d460c641b1416ba5ca0e9a86aa606ce8765650456c05ac23427a.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 50c88f554fa62b70d7a4a0fc661dd07e6c2378246a4e7c88068427e943e2902a.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

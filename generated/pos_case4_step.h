@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 4f9acc52340f1ab231ffda56a4a4892955520c3676bd5e30d9138196b9120caf.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 9e00d07fcec1538068bacf5d1893806cedaa1370b8b3984722c88b32267cceec.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7fa3b8ce9db217bc; spec hash: 4f9acc52340f1ab231ffda56a4a4892955520c3676bd5e30d9138196b9120caf.
+Derivation hash: 17d447e5101d1f4f; spec hash: 9e00d07fcec1538068bacf5d1893806cedaa1370b8b3984722c88b32267cceec.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 34ccbb5d5a3fe609e598b42bada59f36bae78a06cbe29f8e6b065aa2c52dfb3f.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 58b58182c09f3649e820c11b779622d047c98efda9af7a034d2f0109707530be.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7fa3b8ce9db217bc; spec hash: 34ccbb5d5a3fe609e598b42bada59f36bae78a06cbe29f8e6b065aa2c52dfb3f.
+Derivation hash: 17d447e5101d1f4f; spec hash: 58b58182c09f3649e820c11b779622d047c98efda9af7a034d2f0109707530be.
 
 Design parameters::
 

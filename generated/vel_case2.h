@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: edd9320df953d24dbf222c10d1c7de5c04abc941e21339ea19fddfd44d03dd0c.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 076a7e853e07966158240310b3ce6c416477aeef50756a1b59f2ae7b45525b6a.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: ed1eafbdcd945977f0662ec1aae3e3c9bc3e537acbfbe91d0a9a54ea58dd0011.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 9ac339c44c92864404b5759ee10e787323b84eef4eb4f343d1c44f94bdf937c7.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

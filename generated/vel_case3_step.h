@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 61e275e2130b847f37faec87cbbb12dd4089b435d226b47fafdce4c15644bbe8.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: eb4d5edabdf1b249d8cbfbb434276b3ed859a02888e651f34a000ae808c74e05.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

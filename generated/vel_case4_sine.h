@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 9b85dee6b352bf41ee7dab4a1c0e9a7e700eebbcd315b4bcc3c578e24c8bfc17.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: 8cd64a3d064cb561797e4f8a7554c80db261effeadeb28214cb824354494ad25.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

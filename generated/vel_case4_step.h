@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 169f2d9dc8dfea7de91162dded0bacd65227c43c8460eaa31ee286512fdeb191.
+ * Derivation hash: 17d447e5101d1f4f; spec hash: a502b9c020a32163eaf61102eaf23a5de19b1696805e8c56c6e90689a4843e4d.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7fa3b8ce9db217bc; spec hash: 169f2d9dc8dfea7de91162dded0bacd65227c43c8460eaa31ee286512fdeb191.
+Derivation hash: 17d447e5101d1f4f; spec hash: a502b9c020a32163eaf61102eaf23a5de19b1696805e8c56c6e90689a4843e4d.
 
 Design parameters::
 

@@ -162,15 +162,24 @@ _SERIES_TERMS = 70
 _INV_FACT = np.array([1.0 / math.factorial(k + 2) for k in range(_SERIES_TERMS)])
 
 
-def _terms(radius: float, offset: int, cap: int) -> int:
-    """How many series terms make ``(k+1) radius^k / (k+offset)!`` negligible (< 1e-18)."""
-    k, term = 1, 1.0
-    while k < cap:
-        term *= radius / (k + offset)
-        if (k + 1) * term < 1e-18:
-            return k + 1
-        k += 1
-    return cap
+def _terms(radius, offset: int, cap: int):
+    """How many series terms make ``(k+1) radius^k / (k+offset)!`` negligible (< 1e-18).
+
+    Element by element for an array of radii, so that each element of an array gets
+    the terms it would get alone: a batch evaluation equals the single ones bit for bit.
+    """
+    radius = np.asarray(radius, dtype=float)
+    out = np.full(radius.shape, cap)
+    open_ = np.ones(radius.shape, dtype=bool)
+    term = np.ones(radius.shape)
+    for k in range(1, cap):
+        term = term * (radius / (k + offset))
+        hit = open_ & ((k + 1) * term < 1e-18)
+        out = np.where(hit, k + 1, out)
+        open_ &= ~hit
+        if not open_.any():
+            break
+    return out
 
 
 def _expdd3_series(x, w):
@@ -179,13 +188,14 @@ def _expdd3_series(x, w):
     h = np.ones_like(x)
     wpow = np.ones_like(x)
     total = h * _INV_FACT[0]
-    radius = float(np.max(np.maximum(np.abs(x), np.sqrt(np.abs(w))), initial=0.0))
-    for k in range(1, _terms(radius, 2, _SERIES_TERMS)):
+    terms = _terms(np.maximum(np.abs(x), np.sqrt(np.abs(w))), 2, _SERIES_TERMS)
+    for k in range(1, int(np.max(terms, initial=1))):
         h = x * h
         if k % 2 == 0:
             wpow = wpow * w
             h = h + wpow
-        total = total + h * _INV_FACT[k]
+        # Adding 0 leaves an element that needs no more terms exactly as it is.
+        total = total + np.where(k < terms, h * _INV_FACT[k], 0.0)
     return total
 
 
@@ -236,11 +246,11 @@ def _expdd4_series(xa, xb, w):
     h.append(e1 * h[2] - e2 * h[1] + e3 * h[0])
     total = sum(h[k] * _INV_FACT4[k] for k in range(4))
     hm4, hm3, hm2, hm1 = h
-    spread = float(np.max(np.maximum.reduce([np.abs(a), np.abs(b), np.abs(c) + np.sqrt(np.abs(w))]),
-                          initial=0.0))
-    for k in range(4, max(4, _terms(spread, 3, _SERIES4_TERMS))):
+    terms = _terms(np.maximum.reduce([np.abs(a), np.abs(b), np.abs(c) + np.sqrt(np.abs(w))]), 3,
+                   _SERIES4_TERMS)
+    for k in range(4, max(4, int(np.max(terms, initial=4)))):
         hk = e1 * hm1 - e2 * hm2 + e3 * hm3 - e4 * hm4
-        total = total + hk * _INV_FACT4[k]
+        total = total + np.where(k < terms, hk * _INV_FACT4[k], 0.0)
         hm4, hm3, hm2, hm1 = hm3, hm2, hm1, hk
     return np.exp(c) * total
 
