@@ -85,8 +85,10 @@ def _check_values(name: str, x: np.ndarray, cfg: Config) -> None:
                              f"finite and {what}")
 
 
-def _parameters(cfg: Config, params: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], int]:
-    """The numbers of ``cfg`` with ``params`` broadcast over them, as ``(n,)`` arrays."""
+def _parameters(cfg: Config, params: Mapping[str, Any]
+                ) -> tuple[dict[str, np.ndarray], dict[str, Any], int]:
+    """The numbers of ``cfg`` with ``params`` broadcast over them, as ``(n,)`` arrays, and
+    the same numbers for evaluation (arrays where varied, floats elsewhere)."""
     for name in params:
         if name not in BATCH_PARAMETERS:
             raise ConfigError(f"unknown batch parameter {name!r}; valid names are the primary symbols "
@@ -117,7 +119,10 @@ def _parameters(cfg: Config, params: Mapping[str, Any]) -> tuple[dict[str, np.nd
     out = {k: _column(v, n) for k, v in numbers.items()}
     for name, x in out.items():
         _check_values(name, x, cfg)
-    return out, n
+    # What is not varied stays a Python float, so its arithmetic is the single design's
+    # (numpy's array power differs from the scalar one in the last bit).
+    evaluated = {k: (out[k] if k in arrays and arrays[k].ndim else float(out[k][0])) for k in out}
+    return out, evaluated, n
 
 
 def _companion_roots(desc: np.ndarray) -> np.ndarray:
@@ -241,6 +246,7 @@ class BatchDesign:
     sylvester_condition: dict[str, np.ndarray] = field(default_factory=dict)
     _derivation: Derivation | None = field(default=None, repr=False, compare=False)
     _achieved: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+    _evaluated: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def achieved(self) -> dict[str, np.ndarray]:
         """``settling_time``, ``overshoot``, ``placement_settling_time``,
@@ -307,14 +313,14 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
         its parameters are named).
     """
     der = derivation or derive(cfg.structure())
-    numbers, n = _parameters(cfg, params or {})
+    numbers, evaluated, n = _parameters(cfg, params or {})
     varied = sorted(params or {})
 
     def describe(i: int) -> str:
         vals = ", ".join(f"{k}={numbers[k][i]:.6g}" for k in varied)
         return f"parameter set {i}" + (f" ({vals})" if vals else "")
 
-    out = der.evaluate(numbers, round_digits=cfg.reference.round_digits)
+    out = der.evaluate(evaluated, round_digits=cfg.reference.round_digits)
     Np, Dp, Nr, Dr = (_stack(out[k], n) for k in ("Np", "Dp", "Nr", "Dr"))
     Tf_num, Tf_den, K = _stack(out["Tf_num"], n), _stack(out["Tf_den"], n), _stack(out["K"], n)
     finite = np.all(np.isfinite(np.concatenate([Np, Dp, Tf_num, Tf_den, K], axis=1)), axis=1)
@@ -335,7 +341,7 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
     ctrb, obsv = _column(out["ctrb_det"], n), _column(out["obsv_det"], n)
     mats = {m: np.stack([_stack(row, n) for row in out[m]], axis=1) for m in ("A", "B", "C", "D")}
     return BatchDesign(
-        config=cfg, n=n, numbers=numbers,
+        config=cfg, n=n, numbers=numbers, _evaluated=evaluated,
         zeta=None if out["zeta"] is None else _column(out["zeta"], n), wn=_column(out["wn"], n),
         K=K, Pv=numbers["Pv"], Pp=numbers.get("Pp") if dsg.loop == "position" else None,
         target=_stack(out["target"], n), Tf_num=Tf_num, Tf_den=Tf_den,
@@ -388,7 +394,7 @@ def _lfilter_rows(b: np.ndarray, a: np.ndarray, steps: int) -> np.ndarray:
 
 def _achieved_block(b: BatchDesign, rows: slice) -> dict[str, np.ndarray]:
     der = b._derivation
-    numbers = {k: v[rows] for k, v in b.numbers.items()}
+    numbers = {k: (v[rows] if isinstance(v, np.ndarray) else v) for k, v in b._evaluated.items()}
     den = b.Tf_den[rows]
     m = den.shape[0]
     poles = _companion_roots(den)
