@@ -471,7 +471,7 @@ def _dask_client(address: str):
         raise SweepError("--scheduler needs dask.distributed, which is not installed "
                          "(pip install 'dask[distributed]')") from None
     try:
-        return distributed.Client(address, timeout="10s", set_as_default=False)
+        return distributed.Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise SweepError(f"cannot connect to the Dask scheduler {address!r}: "
                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
@@ -489,8 +489,9 @@ def _execute(tasks: list[dict[str, Any]], *, workers: int, scheduler: str | None
             try:
                 for fut in distributed.as_completed(futures):
                     on_rows(fut.result())
-            finally:
+            except BaseException:
                 client.cancel(futures)
+                raise
         finally:
             client.close()
         return
