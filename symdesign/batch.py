@@ -81,7 +81,7 @@ def _check_values(name: str, x: np.ndarray, cfg: Config) -> None:
     bad = ~(np.isfinite(x) & ok(x))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ParameterError(f"batch parameter {name}[{i}] = {x[i]!r} is not valid; {name} must be "
+        raise ParameterError(f"batch parameter {name}[{i}] = {float(x[i])!r} is not valid; {name} must be "
                              f"finite and {what}")
 
 
