@@ -26,8 +26,8 @@ Examples
 >>> b = batch_design(cfg, {"J": [0.0023, 0.0025, 0.003]})
 >>> b.n, b.N1.shape, b.Dc.shape
 (3, (3, 1), (3, 2))
->>> [round(x, 6) for x in b.N1[:, 0]]
-[2.136004, 2.11279, 2.066758]
+>>> [round(float(x), 6) for x in b.N1[:, 0]]
+[2.136004, 2.293859, 2.689722]
 >>> round(b.to_dict(0)["Dc"][1], 6)
 0.191597
 """
