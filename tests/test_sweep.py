@@ -97,7 +97,7 @@ def test_process_pool_gives_the_same_table(tmp_path, reference):
 
 
 def test_dask_local_cluster_gives_the_same_table(tmp_path, reference):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     out = tmp_path / "dask.csv"
     with distributed.LocalCluster(processes=False, n_workers=2, threads_per_worker=1,
                                   dashboard_address=None) as cluster:
@@ -129,6 +129,28 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, monkeypatch, refe
     again = run_sweep(_spec(), out=out, workers=1, progress=False)   # complete: nothing to do
     assert again.computed == 0 and again.rows == result.rows
     assert read_table(out)[1] == result.rows
+
+
+def test_parquet_table_resumes_to_the_same_rows(tmp_path, monkeypatch, reference):
+    import pandas as pd
+    out = tmp_path / "t.parquet"
+    real = sweep_mod.simulate_chunk
+
+    def interrupted(task):
+        if task["indices"][0] >= 4:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(sweep_mod, "simulate_chunk", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(_spec(), out=out, workers=1, chunk_size=2, progress=False)
+    monkeypatch.setattr(sweep_mod, "simulate_chunk", real)
+    assert not out.exists() and (tmp_path / "t.parquet.partial.csv").is_file()
+    result = run_sweep(_spec(), out=out, workers=1, chunk_size=2, progress=False)
+    assert result.computed == 2 and not (tmp_path / "t.parquet.partial.csv").exists()
+    assert read_table(out)[1] == reference[1].rows
+    df = pd.read_parquet(out)
+    assert list(df.columns) == list(reference[1].columns) and df["sample"].tolist() == list(range(SAMPLES))
 
 
 def test_incompatible_table_is_refused(tmp_path, reference):
