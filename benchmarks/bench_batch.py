@@ -19,8 +19,10 @@ What is measured (see benchmarks/README.md):
    For context, the single cached ``symdesign.design(cfg)`` in the same loop.
 3. *sweep* -- ``symdesign.sweep.run_sweep`` of ``S`` samples (``J``, ``Fc`` within
    +-20 %/+-50 %) of the velocity example, ``D`` s each: in this process (1 worker),
-   and in a process pool of 1 and of 2 workers.  A pool's wall time includes forking its
-   worker processes from the (warmed-up) forkserver and pickling the tasks.
+   in a process pool of 1 and of 2 workers, and on a ``dask.distributed`` ``LocalCluster``
+   of 2 worker processes (started and warmed up before timing).  A pool's wall time
+   includes forking its worker processes from the (warmed-up) forkserver and pickling
+   the tasks; the Dask run's includes connecting a client and scheduling the tasks.
 
 Designs per second and simulations per second are counts over wall time
 (``time.perf_counter``).  Nothing asserts anything about times: numbers vary by
@@ -113,18 +115,26 @@ def bench_sweep(samples: int, duration: float) -> dict:
     run_sweep(warm, workers=1, progress=False)       # warm-up: generate and import the controller
     run_sweep(warm, workers=2, progress=False)       # warm-up: start the forkserver (imports symdesign)
     out, rows = {}, {}
-    for label, workers in (("in-process, 1 worker", 1), ("process pool, 1 worker", -1),
-                           ("process pool, 2 workers", 2)):
-        t0 = time.perf_counter()
-        if workers == -1:
-            # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.
-            from symdesign import sweep as sw
-            res = _pool_of_one(sw, spec)
-        else:
-            res = run_sweep(spec, workers=workers, progress=False)
-        wall = time.perf_counter() - t0
-        out[label] = {"wall_s": wall, "sims_per_s": samples / wall}
-        rows[label] = res.rows
+    import distributed
+    with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
+                                  dashboard_address=None, silence_logs=50) as cluster:
+        address = cluster.scheduler_address
+        run_sweep(warm, scheduler=address, progress=False)          # warm-up: workers import
+        for label, workers in (("in-process, 1 worker", 1), ("process pool, 1 worker", -1),
+                               ("process pool, 2 workers", 2),
+                               ("Dask LocalCluster, 2 worker processes", "dask")):
+            t0 = time.perf_counter()
+            if workers == -1:
+                # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.
+                from symdesign import sweep as sw
+                res = _pool_of_one(sw, spec)
+            elif workers == "dask":
+                res = run_sweep(spec, scheduler=address, progress=False)
+            else:
+                res = run_sweep(spec, workers=workers, progress=False)
+            wall = time.perf_counter() - t0
+            out[label] = {"wall_s": wall, "sims_per_s": samples / wall}
+            rows[label] = res.rows
     same = all(r == rows["in-process, 1 worker"] for r in rows.values())
     return {"samples": samples, "duration": duration, "runs": out, "identical_tables": same}
 
@@ -133,7 +143,7 @@ def _pool_of_one(sw, spec):
     """``run_sweep`` with a one-process pool (the same tasks, the same chunking)."""
     real = sw._execute
 
-    def one(tasks, *, workers, scheduler, on_rows):
+    def one(tasks, *, workers, client, on_rows):
         from concurrent.futures import as_completed
         pool = sw._pool(1)
         try:
@@ -215,12 +225,13 @@ def _run(args) -> int:
     print()
     print(f"== sweep: {sweep['samples']} samples of {sweep['duration']:g} s, velocity loop "
           "(examples/velocity_settling.toml), J +-20 %, Fc +-50 %, step reference, continuous inner loop ==")
-    print(f"{'run':<34}{'seconds':>10}{'sims/s':>10}{'x 1 pool worker':>17}")
+    print(f"{'run':<40}{'seconds':>10}{'sims/s':>10}{'x 1 pool worker':>17}")
     base = sweep["runs"]["process pool, 1 worker"]["sims_per_s"]
     for name, r in sweep["runs"].items():
-        print(f"{name:<34}{r['wall_s']:>10.4g}{r['sims_per_s']:>10.4g}{r['sims_per_s'] / base:>17.3g}")
-    print(f"  the three tables identical: {sweep['identical_tables']}; pool wall times include "
-          "forking the workers (forkserver warmed up beforehand)")
+        print(f"{name:<40}{r['wall_s']:>10.4g}{r['sims_per_s']:>10.4g}{r['sims_per_s'] / base:>17.3g}")
+    print(f"  the four tables identical: {sweep['identical_tables']}; pool wall times include "
+          "forking the workers (forkserver warmed up beforehand); the Dask cluster was started "
+          "and warmed up beforehand")
     print()
     print("'x python-control' = designs/s over the python-control loop's designs/s (same parameter sets).")
     if args.json:

@@ -477,23 +477,19 @@ def _dask_client(address: str):
                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
 
 
-def _execute(tasks: list[dict[str, Any]], *, workers: int, scheduler: str | None,
+def _execute(tasks: list[dict[str, Any]], *, workers: int, client: Any,
              on_rows: Callable[[list[tuple]], None]) -> None:
-    """Run ``tasks`` (in this process, a process pool or on Dask), handing each task's rows
-    to ``on_rows`` as it completes."""
-    if scheduler is not None:
+    """Run ``tasks`` (on a Dask ``client``, else in this process or a process pool), handing
+    each task's rows to ``on_rows`` as it completes."""
+    if client is not None:
         import distributed
-        client = _dask_client(scheduler)
+        futures = [client.submit(simulate_chunk, t, pure=False) for t in tasks]
         try:
-            futures = [client.submit(simulate_chunk, t, pure=False) for t in tasks]
-            try:
-                for fut in distributed.as_completed(futures):
-                    on_rows(fut.result())
-            except BaseException:
-                client.cancel(futures)
-                raise
-        finally:
-            client.close()
+            for fut in distributed.as_completed(futures):
+                on_rows(fut.result())
+        except BaseException:
+            client.cancel(futures)
+            raise
         return
     if workers <= 1:
         for t in tasks:
@@ -507,14 +503,6 @@ def _execute(tasks: list[dict[str, Any]], *, workers: int, scheduler: str | None
             on_rows(fut.result())
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _scheduler_threads(address: str) -> int:
-    client = _dask_client(address)
-    try:
-        return max(1, sum(client.nthreads().values()))
-    finally:
-        client.close()
 
 
 def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, workers: int | None = None,
@@ -585,13 +573,13 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
             _write_meta(out_path, meta, complete=False)
             journal = _Journal(jpath, cols, fresh=not done)
     missing = [i for i in range(spec.samples) if i not in done]
-    if scheduler is not None:
-        slots = _scheduler_threads(scheduler) if missing else 1
-    else:
-        workers = workers or os.cpu_count() or 1
-        slots = workers
-    size = chunk_size or max(1, min(64, math.ceil(len(missing) / (4 * slots))))
     source = _controller_source(spec.config) if missing else ""
+    client = _dask_client(scheduler) if scheduler is not None and missing else None
+    if client is not None:
+        slots = max(1, sum(client.nthreads().values()))
+    else:
+        slots = workers or os.cpu_count() or 1
+    size = chunk_size or max(1, min(64, math.ceil(len(missing) / (4 * slots))))
     base = {"source": source, "config": spec.config.to_dict(), "scenario": asdict(spec.scenario),
             "names": [v.name for v in spec.vary], "specs": spec.specs}
     tasks = [dict(base, indices=c, values=[[float(x) for x in values[i]] for i in c])
@@ -608,11 +596,13 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
         bar.update(len(rows))
 
     try:
-        _execute(tasks, workers=slots, scheduler=scheduler, on_rows=on_rows)
+        _execute(tasks, workers=slots, client=client, on_rows=on_rows)
     finally:
         bar.close()
         if journal is not None:
             journal.close()
+        if client is not None:
+            client.close()
     rows = [done[i] for i in range(spec.samples)]
     if out_path is not None and (missing or not _read_meta(out_path).get("complete")):
         _write_final(out_path, cols, rows)
