@@ -17,7 +17,7 @@ What is measured (see benchmarks/README.md):
    ``ss2tf``, ``sample_system``, numpy Sylvester solves) for the first ``M`` of those
    parameter sets, one after the other: the numeric tool designing one at a time.
    For context, the single cached ``symdesign.design(cfg)`` in the same loop.
-3. *sweep* -- ``symdesign.sweep.run_sweep`` of ``S`` samples (``J``, ``Fc`` within
+3. *sweep* -- ``symdesign.sweep.run_sweep`` of ``S`` samples (median of 3 interleaved runs) (``J``, ``Fc`` within
    +-20 %/+-50 %) of the velocity example, ``D`` s each: in this process (1 worker),
    in a process pool of 1 and of 2 workers, and on a ``dask.distributed`` ``LocalCluster``
    of 2 worker processes (started and warmed up before timing).  A pool's wall time
@@ -104,7 +104,7 @@ def bench_design(loop: str, n: int, m: int, repeat: int) -> dict:
             "max_rel_diff_batch_vs_twin": worst}
 
 
-def bench_sweep(samples: int, duration: float) -> dict:
+def bench_sweep(samples: int, duration: float, repeat: int) -> dict:
     from symdesign import load_config
     from symdesign.simulator import Scenario
     from symdesign.sweep import SweepSpec, parse_vary, run_sweep
@@ -120,23 +120,28 @@ def bench_sweep(samples: int, duration: float) -> dict:
                                   dashboard_address=None, silence_logs=50) as cluster:
         address = cluster.scheduler_address
         run_sweep(warm, scheduler=address, progress=False)          # warm-up: workers import
-        for label, workers in (("in-process, 1 worker", 1), ("process pool, 1 worker", -1),
-                               ("process pool, 2 workers", 2),
-                               ("Dask LocalCluster, 2 worker processes", "dask")):
-            t0 = time.perf_counter()
-            if workers == -1:
-                # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.
-                from symdesign import sweep as sw
-                res = _pool_of_one(sw, spec)
-            elif workers == "dask":
-                res = run_sweep(spec, scheduler=address, progress=False)
-            else:
-                res = run_sweep(spec, workers=workers, progress=False)
-            wall = time.perf_counter() - t0
-            out[label] = {"wall_s": wall, "sims_per_s": samples / wall}
-            rows[label] = res.rows
+        walls: dict[str, list[float]] = {}
+        for _ in range(repeat):                 # interleaved, so load changes hit every row alike
+            for label, workers in (("in-process, 1 worker", 1), ("process pool, 1 worker", -1),
+                                   ("process pool, 2 workers", 2),
+                                   ("Dask LocalCluster, 2 worker processes", "dask")):
+                t0 = time.perf_counter()
+                if workers == -1:
+                    # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.
+                    from symdesign import sweep as sw
+                    res = _pool_of_one(sw, spec)
+                elif workers == "dask":
+                    res = run_sweep(spec, scheduler=address, progress=False)
+                else:
+                    res = run_sweep(spec, workers=workers, progress=False)
+                walls.setdefault(label, []).append(time.perf_counter() - t0)
+                rows[label] = res.rows
+        for label, w in walls.items():
+            wall = statistics.median(w)
+            out[label] = {"wall_s": wall, "sims_per_s": samples / wall, "walls": w}
     same = all(r == rows["in-process, 1 worker"] for r in rows.values())
-    return {"samples": samples, "duration": duration, "runs": out, "identical_tables": same}
+    return {"samples": samples, "duration": duration, "repeat": repeat, "runs": out,
+            "identical_tables": same}
 
 
 def _pool_of_one(sw, spec):
@@ -168,7 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch-n", type=int, default=10_000, help="parameter sets per batch (default 10000)")
     p.add_argument("--twin-n", type=int, default=200, help="designs in the python-control loop (default 200)")
     p.add_argument("--repeat", type=int, default=5, help="batch repetitions (default 5)")
-    p.add_argument("--sweep-samples", type=int, default=96, help="sweep samples (default 96)")
+    p.add_argument("--sweep-samples", type=int, default=64, help="sweep samples (default 64)")
+    p.add_argument("--sweep-repeat", type=int, default=3,
+                   help="repetitions of each sweep run, interleaved; medians (default 3)")
     p.add_argument("--duration", type=float, default=0.5, help="simulated seconds per sample (default 0.5)")
     p.add_argument("--blas-threads", type=int, default=1, metavar="K",
                    help="OPENBLAS/OMP/MKL_NUM_THREADS (default 1; 0 leaves the environment alone)")
@@ -193,7 +200,7 @@ def _run(args) -> int:
     import sympy
     load_before = " ".join(f"{x:.2f}" for x in os.getloadavg())
     designs = {loop: bench_design(loop, args.batch_n, args.twin_n, args.repeat) for loop in LOOPS}
-    sweep = bench_sweep(args.sweep_samples, args.duration)
+    sweep = bench_sweep(args.sweep_samples, args.duration, args.sweep_repeat)
     load_after = " ".join(f"{x:.2f}" for x in os.getloadavg())
 
     print("symdesign benchmark: batch designs vs a python-control loop; sweep throughput")
@@ -225,7 +232,8 @@ def _run(args) -> int:
     print()
     print(f"== sweep: {sweep['samples']} samples of {sweep['duration']:g} s, velocity loop "
           "(examples/velocity_settling.toml), J +-20 %, Fc +-50 %, step reference, continuous inner loop ==")
-    print(f"{'run':<40}{'seconds':>10}{'sims/s':>10}{'x 1 pool worker':>17}")
+    print(f"{'run':<40}{'median s':>10}{'sims/s':>10}{'x 1 pool worker':>17}   (each run "
+          f"{sweep['repeat']} times, interleaved)")
     base = sweep["runs"]["process pool, 1 worker"]["sims_per_s"]
     for name, r in sweep["runs"].items():
         print(f"{name:<40}{r['wall_s']:>10.4g}{r['sims_per_s']:>10.4g}{r['sims_per_s'] / base:>17.3g}")
