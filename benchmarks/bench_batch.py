@@ -20,7 +20,8 @@ What is measured (see benchmarks/README.md):
 3. *sweep* -- ``symdesign.sweep.run_sweep`` of ``S`` samples (median of 3 interleaved runs) (``J``, ``Fc`` within
    +-20 %/+-50 %) of the velocity example, ``D`` s each: in this process (1 worker),
    in a process pool of 1 and of 2 workers, and on a ``dask.distributed`` ``LocalCluster``
-   of 2 worker processes (started and warmed up before timing).  A pool's wall time
+   of 2 worker processes (started and warmed up before timing, and timed after the local
+   rows: its scheduler's event loop runs in this process).  A pool's wall time
    includes forking its worker processes from the (warmed-up) forkserver and pickling
    the tasks; the Dask run's includes connecting a client and scheduling the tasks.
 
@@ -115,30 +116,33 @@ def bench_sweep(samples: int, duration: float, repeat: int) -> dict:
     run_sweep(warm, workers=1, progress=False)       # warm-up: generate and import the controller
     run_sweep(warm, workers=2, progress=False)       # warm-up: start the forkserver (imports symdesign)
     out, rows = {}, {}
+    walls: dict[str, list[float]] = {}
+
+    def timed(label, run):
+        t0 = time.perf_counter()
+        res = run()
+        walls.setdefault(label, []).append(time.perf_counter() - t0)
+        rows[label] = res.rows
+
+    from symdesign import sweep as sw
+    for _ in range(repeat):                     # interleaved, so load changes hit every row alike
+        timed("in-process, 1 worker", lambda: run_sweep(spec, workers=1, progress=False))
+        # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.
+        timed("process pool, 1 worker", lambda: _pool_of_one(sw, spec))
+        timed("process pool, 2 workers", lambda: run_sweep(spec, workers=2, progress=False))
+    # The cluster's scheduler runs in this process (an event-loop thread that would slow
+    # the in-process row), so the Dask row runs after the others, with the cluster up.
     import distributed
     with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
                                   dashboard_address=None, silence_logs=50) as cluster:
         address = cluster.scheduler_address
         run_sweep(warm, scheduler=address, progress=False)          # warm-up: workers import
-        walls: dict[str, list[float]] = {}
-        for _ in range(repeat):                 # interleaved, so load changes hit every row alike
-            for label, workers in (("in-process, 1 worker", 1), ("process pool, 1 worker", -1),
-                                   ("process pool, 2 workers", 2),
-                                   ("Dask LocalCluster, 2 worker processes", "dask")):
-                t0 = time.perf_counter()
-                if workers == -1:
-                    # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.
-                    from symdesign import sweep as sw
-                    res = _pool_of_one(sw, spec)
-                elif workers == "dask":
-                    res = run_sweep(spec, scheduler=address, progress=False)
-                else:
-                    res = run_sweep(spec, workers=workers, progress=False)
-                walls.setdefault(label, []).append(time.perf_counter() - t0)
-                rows[label] = res.rows
-        for label, w in walls.items():
-            wall = statistics.median(w)
-            out[label] = {"wall_s": wall, "sims_per_s": samples / wall, "walls": w}
+        for _ in range(repeat):
+            timed("Dask LocalCluster, 2 worker processes",
+                  lambda: run_sweep(spec, scheduler=address, progress=False))
+    for label, w in walls.items():
+        wall = statistics.median(w)
+        out[label] = {"wall_s": wall, "sims_per_s": samples / wall, "walls": w}
     same = all(r == rows["in-process, 1 worker"] for r in rows.values())
     return {"samples": samples, "duration": duration, "repeat": repeat, "runs": out,
             "identical_tables": same}
@@ -233,7 +237,7 @@ def _run(args) -> int:
     print(f"== sweep: {sweep['samples']} samples of {sweep['duration']:g} s, velocity loop "
           "(examples/velocity_settling.toml), J +-20 %, Fc +-50 %, step reference, continuous inner loop ==")
     print(f"{'run':<40}{'median s':>10}{'sims/s':>10}{'x 1 pool worker':>17}   (each run "
-          f"{sweep['repeat']} times, interleaved)")
+          f"{sweep['repeat']} times; the local ones interleaved)")
     base = sweep["runs"]["process pool, 1 worker"]["sims_per_s"]
     for name, r in sweep["runs"].items():
         print(f"{name:<40}{r['wall_s']:>10.4g}{r['sims_per_s']:>10.4g}{r['sims_per_s'] / base:>17.3g}")
