@@ -569,36 +569,38 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
             if not (0 <= i < spec.samples) or any(a != float(b) for a, b in zip(r[1:], values[i])):
                 raise SweepError(f"{str(out_path)!r} row for sample {i} does not match this sweep's "
                                  "parameters; delete it and its sidecar to start again")
-        if len(done) < spec.samples:
-            _write_meta(out_path, meta, complete=False)
-            journal = _Journal(jpath, cols, fresh=not done)
     missing = [i for i in range(spec.samples) if i not in done]
     source = _controller_source(spec.config) if missing else ""
     client = _dask_client(scheduler) if scheduler is not None and missing else None
-    if client is not None:
-        slots = max(1, sum(client.nthreads().values()))
-    else:
-        slots = workers or os.cpu_count() or 1
-    size = chunk_size or max(1, min(64, math.ceil(len(missing) / (4 * slots))))
-    base = {"source": source, "config": spec.config.to_dict(), "scenario": asdict(spec.scenario),
-            "names": [v.name for v in spec.vary], "specs": spec.specs}
-    tasks = [dict(base, indices=c, values=[[float(x) for x in values[i]] for i in c])
-             for c in _chunks(missing, size)]
-    from tqdm import tqdm
-    bar = tqdm(total=spec.samples, initial=len(done), unit="sim", desc="sweep", file=sys.stderr,
-               disable=(not progress) if progress is not None else None, leave=False)
-
-    def on_rows(rows: list[tuple]) -> None:
-        if journal is not None:
-            journal.append(rows)
-        for r in rows:
-            done[r[0]] = r
-        bar.update(len(rows))
-
+    bar = None
     try:
+        if client is not None:
+            slots = max(1, sum(client.nthreads().values()))
+        else:
+            slots = workers or os.cpu_count() or 1
+        size = chunk_size or max(1, min(64, math.ceil(len(missing) / (4 * slots))))
+        base = {"source": source, "config": spec.config.to_dict(), "scenario": asdict(spec.scenario),
+                "names": [v.name for v in spec.vary], "specs": spec.specs}
+        tasks = [dict(base, indices=c, values=[[float(x) for x in values[i]] for i in c])
+                 for c in _chunks(missing, size)]
+        if out_path is not None and missing:
+            _write_meta(out_path, meta, complete=False)
+            journal = _Journal(_journal_path(out_path), cols, fresh=not done)
+        from tqdm import tqdm
+        bar = tqdm(total=spec.samples, initial=len(done), unit="sim", desc="sweep", file=sys.stderr,
+                   disable=(not progress) if progress is not None else None, leave=False)
+
+        def on_rows(rows: list[tuple]) -> None:
+            if journal is not None:
+                journal.append(rows)
+            for r in rows:
+                done[r[0]] = r
+            bar.update(len(rows))
+
         _execute(tasks, workers=slots, client=client, on_rows=on_rows)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         if journal is not None:
             journal.close()
         if client is not None:
