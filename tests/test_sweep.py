@@ -79,6 +79,23 @@ def test_table_header_and_rows(reference):
         assert r[header.index("peak_force")] > 0 and r[header.index("overshoot")] is not None
 
 
+def test_a_row_is_the_nominal_controller_on_the_perturbed_plant(reference):
+    from dataclasses import replace
+
+    from symdesign.metrics import metrics
+    from symdesign.runtime import generated_controller
+    from symdesign.simulator import simulate
+    _, result = reference
+    cfg = load_config(VEL)
+    ctl = generated_controller(cfg)                        # designed on the nominal plant
+    row = result.rows[3]
+    plant = replace(cfg.plant, J=row[1], Fc=row[2])
+    m = metrics(simulate(replace(cfg, plant=plant), ctl, SCENARIO), reference_kind="step")
+    assert row[3:3 + len(METRIC_KEYS)] == tuple(m[k] for k in METRIC_KEYS)
+    nominal = metrics(simulate(cfg, ctl, SCENARIO), reference_kind="step")
+    assert nominal["peak_force"] != m["peak_force"]        # the plant did change
+
+
 def test_pandas_reads_the_table(tmp_path, reference):
     import pandas as pd
     data, result = reference
