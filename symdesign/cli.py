@@ -448,7 +448,9 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from .report import build_report, write_report
+    from .report import build_report, check_examples, prepare_out_dir, write_report
+    check_examples(args.root)                  # bad input fails before the 48 runs
+    prepare_out_dir(args.out)
     rep = build_report(args.root, progress=not args.quiet)
     paths = write_report(rep, args.out)
     summary = rep.context["claims_summary"]

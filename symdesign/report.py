@@ -54,7 +54,8 @@ from .errors import ConfigError
 from .jsonsafe import json_safe
 from .metrics import METRIC_KEYS
 
-__all__ = ["Report", "build_report", "report_context", "write_report", "REPORT_FILES"]
+__all__ = ["Report", "build_report", "report_context", "write_report", "check_examples", "prepare_out_dir",
+           "REPORT_FILES"]
 
 #: The files :func:`write_report` writes (besides ``figures/*.png``).
 REPORT_FILES = ("report.html", "report.json")
@@ -82,11 +83,7 @@ def build_report(root: str | Path = ".", *, scenarios: Iterable[ScenarioSpec] | 
     ``progress`` shows a progress bar (tqdm, on stderr) while the runs go.
     """
     specs = scenario_grid() if scenarios is None else list(scenarios)
-    for loop in dict.fromkeys(s.loop for s in specs):
-        path = Path(root) / BASE_CONFIGS[loop]
-        if not path.is_file():
-            raise ConfigError(f"the report reads {BASE_CONFIGS[loop]!r} under the folder {str(root)!r}, "
-                              "which has no such file; run it from the repository's root")
+    check_examples(root, specs)
     from tqdm import tqdm
 
     with tqdm(total=4 * len(specs), desc="chapter 3", unit="run", disable=not progress,
@@ -145,13 +142,7 @@ def write_report(report: Report, out_dir: str | Path) -> list[Path]:
 
     from .plots import compare_figure, save_png
 
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"report folder {str(out)!r} is a file; give a folder (it is created if missing)")
-    try:
-        (out / "figures").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot create the report folder {str(out)!r}: {exc.strerror or exc}") from None
+    out = prepare_out_dir(out_dir)
     written, images = [], {}
     for spec in report.scenarios:
         trajs = {f"case {case}": res.trajectory for case, res in sorted(report.results[spec.key].items())}
@@ -166,6 +157,31 @@ def write_report(report: Report, out_dir: str | Path) -> list[Path]:
         write_atomic(out / name, text)
         written.append(out / name)
     return written
+
+
+def check_examples(root: str | Path, specs: Iterable[ScenarioSpec] | None = None) -> None:
+    """Raise :class:`~symdesign.errors.ConfigError` unless ``root`` holds the example
+    configurations the scenarios ``specs`` (default: the whole grid) start from."""
+    for loop in dict.fromkeys(s.loop for s in (scenario_grid() if specs is None else specs)):
+        if not (Path(root) / BASE_CONFIGS[loop]).is_file():
+            raise ConfigError(f"the report reads {BASE_CONFIGS[loop]!r} under the folder {str(root)!r}, "
+                              "which has no such file; run it from the repository's root")
+
+
+def prepare_out_dir(out_dir: str | Path) -> Path:
+    """Create ``out_dir`` and its ``figures/`` folder; say clearly why that is impossible.
+
+    Called before any simulation runs (by ``symdesign report``), so a bad ``--out``
+    fails at once, and again by :func:`write_report`.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"report folder {str(out)!r} is a file; give a folder (it is created if missing)")
+    try:
+        (out / "figures").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create the report folder {str(out)!r}: {exc.strerror or exc}") from None
+    return out
 
 
 def _raw_metrics(report: Report) -> dict[str, dict[int, dict[str, Any]]]:

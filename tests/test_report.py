@@ -134,9 +134,15 @@ def test_run_command_is_the_cli_invocation():
     assert (cfg.design.loop, cfg.design.controller, cfg.reference.kind) == ("position", "pole_placement", "sine")
 
 
-def test_bad_output_folder_is_one_line_exit_2(tmp_path, capsys):
+def test_bad_output_folder_is_one_line_exit_2(tmp_path, capsys, monkeypatch):
     f = tmp_path / "file"
     f.write_text("x")
+    import symdesign.report as report
+
+    def no_runs(*args, **kwargs):
+        raise AssertionError("a bad --out must fail before the simulations run")
+
+    monkeypatch.setattr(report, "build_report", no_runs)
     assert cli.main(["report", "--out", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is a file" in err
