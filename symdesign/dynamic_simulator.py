@@ -331,11 +331,20 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
             last_of_sample = i == holds - 1
             steps = (hold_stribeck(z, mode, t_hold, points) if hybrid
                      else hold_smooth(z, t_hold, points))
-            out = list(steps)
-            for n, (tp, yp, mp) in enumerate(out):
-                if last_of_sample and n == len(out) - 1 and abs(tp - points[-1]) < 1e-12 * T:
-                    continue                       # recorded as the next sample
-                record(float(tp), yp, mp)
+            try:
+                with np.errstate(over="raise"):
+                    out = list(steps)
+                    for n, (tp, yp, mp) in enumerate(out):
+                        if (last_of_sample and n == len(out) - 1
+                                and abs(tp - points[-1]) < 1e-12 * T):
+                            continue               # recorded as the next sample
+                        record(float(tp), yp, mp)
+            except (OverflowError, FloatingPointError):
+                # An unstable loop: the state grew past what floats hold (|v/vs|^2 overflows).
+                raise SimulationError(f"the closed loop diverged by t={t_hold + per_hold * h:.6g} s "
+                                      f"({plant.model} plant, |q| = {abs(float(z[Q])):.3g}, "
+                                      f"|v| = {abs(float(z[V])):.3g} at the start of that hold); "
+                                      "the simulation stopped there") from None
             z = np.array(out[-1][1], dtype=float)
             mode = out[-1][2]
             if hybrid and mode == STICK:
