@@ -27,11 +27,18 @@ from typing import Any
 from symdesign.derivation import source_hash
 from symdesign.errors import ConfigError
 
-__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD"]
+__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE"]
 
 INNER_METHOD = ("forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held "
                 "while the motor force is saturated and the error drives it further "
                 "(conditional-integration anti-windup)")
+
+#: What the inner loop of a ``friction = "lugre"`` design assumes (README, "Dynamic friction models").
+LUGRE_NOTE = ("design model: the LuGre linearization at rest restricted to z = q (presliding: the "
+              "bristle deflection z equals the position q to first order, with the bristles "
+              "unloaded at q = 0), so u = w - K1 v - K2 q feeds back z through q; "
+              "K2 = J wn^2 - sigma0 cancels most of the bristle stiffness, and the loop holds "
+              "only deep in presliding (steps far below Fs/sigma0)")
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _C_RESERVED = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double",
@@ -73,6 +80,9 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
         "config": cfg.to_dict(),
         "derivation_hash": source_hash(),
     }
+    if cfg.design.friction == "lugre":
+        # Only LuGre designs carry the note, so the specs of the others are unchanged.
+        spec["design_model_note"] = LUGRE_NOTE
     json.dumps(spec, sort_keys=True, allow_nan=False)   # the seam is plain data, or fails here
     return spec
 

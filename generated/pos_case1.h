@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 89e8c5282f5d3e2811e688a2744b2f734b7951feb0d1d54cf9d3f999a863b764.
+ * Derivation hash: 59e765bd54b97514; spec hash: d29d6aa5a9fb95a1dd8c34403aaf1b56ff80f8ee9d442cefee9e2e015bc012a7.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: b9b7d68fb46b1f8f67440574801fa71ff138fae863e287d9cd83569289508b2a.
+ * Derivation hash: 59e765bd54b97514; spec hash: 791e9dcfe8896090df8e3fa2bf5fad9e40dc60e3e46f6a82a7164d5f9c0f543c.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: c823cda749db24af42928dc573c791d3de783908c5d4880d8661fc4413159182.
+ * Derivation hash: 59e765bd54b97514; spec hash: ee0cd87ce9c541e582379160d96c3efb5183ef275e6ce2aee5d7f894721d8d31.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

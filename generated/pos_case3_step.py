@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7fa3b8ce9db217bc; spec hash: c823cda749db24af42928dc573c791d3de783908c5d4880d8661fc4413159182.
+Derivation hash: 59e765bd54b97514; spec hash: ee0cd87ce9c541e582379160d96c3efb5183ef275e6ce2aee5d7f894721d8d31.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 94b33347a495d460c641b1416ba5ca0e9a86aa606ce8765650456c05ac23427a.
+ * Derivation hash: 59e765bd54b97514; spec hash: 0aee8f6a8460944b500ace5f938e474ac9193aa3781a9479ed66ebaccc4daae8.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 4f9acc52340f1ab231ffda56a4a4892955520c3676bd5e30d9138196b9120caf.
+ * Derivation hash: 59e765bd54b97514; spec hash: b738eee1862961b8353b54fb7600f8eb6cfc5072a0d551c77f69f0fb11e5f341.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

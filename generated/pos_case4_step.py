@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7fa3b8ce9db217bc; spec hash: 4f9acc52340f1ab231ffda56a4a4892955520c3676bd5e30d9138196b9120caf.
+Derivation hash: 59e765bd54b97514; spec hash: b738eee1862961b8353b54fb7600f8eb6cfc5072a0d551c77f69f0fb11e5f341.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 34ccbb5d5a3fe609e598b42bada59f36bae78a06cbe29f8e6b065aa2c52dfb3f.
+ * Derivation hash: 59e765bd54b97514; spec hash: 7bf678caf8cd2505b97472cabd10a6efb1db2b1f8a691b31356b5066cee47c72.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: edd9320df953d24dbf222c10d1c7de5c04abc941e21339ea19fddfd44d03dd0c.
+ * Derivation hash: 59e765bd54b97514; spec hash: 00bf7a673e5bcae4b5ea3a9662d9c7988235ac081dfdd503520b6d7a6f3de159.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7fa3b8ce9db217bc; spec hash: edd9320df953d24dbf222c10d1c7de5c04abc941e21339ea19fddfd44d03dd0c.
+Derivation hash: 59e765bd54b97514; spec hash: 00bf7a673e5bcae4b5ea3a9662d9c7988235ac081dfdd503520b6d7a6f3de159.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: ed1eafbdcd945977f0662ec1aae3e3c9bc3e537acbfbe91d0a9a54ea58dd0011.
+ * Derivation hash: 59e765bd54b97514; spec hash: b511fcebbc2477d2e2eac938f88d43e4f7aa400df82ecf57d89f6e4383cd8c22.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

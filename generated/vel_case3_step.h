@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 61e275e2130b847f37faec87cbbb12dd4089b435d226b47fafdce4c15644bbe8.
+ * Derivation hash: 59e765bd54b97514; spec hash: 751849a28033b7bed57c598bbf7ad6bdf1dba18cc4ae54c70941b4b2d9e20c6f.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

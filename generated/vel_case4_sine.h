@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 9b85dee6b352bf41ee7dab4a1c0e9a7e700eebbcd315b4bcc3c578e24c8bfc17.
+ * Derivation hash: 59e765bd54b97514; spec hash: 640732e5cdd578b3bab27b5459112d2d7a32fe33e410094893a2cbceca4923ff.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

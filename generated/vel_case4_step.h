@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7fa3b8ce9db217bc; spec hash: 169f2d9dc8dfea7de91162dded0bacd65227c43c8460eaa31ee286512fdeb191.
+ * Derivation hash: 59e765bd54b97514; spec hash: 0df6e073c972afadd7ea9d419f8733a491679a162b95b9704a1aca5e964d453b.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

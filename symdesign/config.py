@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, ParameterError
+from .errors import ConfigError, ParameterError, UnplaceableLoopError
 
 __all__ = [
     "Plant",
@@ -38,10 +38,12 @@ __all__ = [
     "VALID_KEYS",
     "PLANT_MODELS",
     "PLANT_MODEL_KEYS",
+    "DESIGN_MODEL_KEYS",
+    "LUGRE_VELOCITY_LOOP",
 ]
 
 LOOPS = ("velocity", "position")
-FRICTIONS = ("omit", "tanh")
+FRICTIONS = ("omit", "tanh", "lugre")
 METHODS = ("settling", "itae")
 CONTROLLERS = ("deadbeat", "pole_placement")
 DEADBEAT_MODELS = ("design", "viscous")
@@ -55,6 +57,19 @@ PLANT_MODEL_KEYS: dict[str, tuple[str, ...]] = {
     "dahl": ("sigma0",),
     "lugre": ("Fs", "vs", "sigma0", "sigma1"),
 }
+#: The ``[plant]`` keys each design model (``[design] friction``) needs besides ``J, Fc, Fv``.
+DESIGN_MODEL_KEYS: dict[str, tuple[str, ...]] = {
+    "omit": (),
+    "tanh": (),
+    "lugre": ("sigma0", "sigma1"),
+}
+#: Why ``[design] friction = "lugre"`` rejects the velocity loop, and what to do instead.
+LUGRE_VELOCITY_LOOP = (
+    "design.friction = 'lugre' cannot be used with design.loop = 'velocity': the LuGre "
+    "linearization's V/U = s / (J s^2 + (Fv + sigma1) s + sigma0) has a zero at s = 0 (a "
+    "constant force only deflects the bristles) that cancels the integrator w' = Pv (rv - v), "
+    "so the closed loop keeps a pole at s = 0 for every gain; use design.loop = 'position', "
+    "or design.friction = 'tanh' or 'omit'")
 
 
 @dataclass(frozen=True)
@@ -65,7 +80,8 @@ class Plant:
     ``"stribeck"``, ``"dahl"`` and ``"lugre"`` use the static friction ``Fs``, the
     Stribeck velocity ``vs`` and the bristle stiffness and damping ``sigma0``,
     ``sigma1`` (README, "Dynamic friction models").  Only the simulator reads
-    ``model`` and those four keys: the design model stays ``[design] friction``.
+    ``model`` and those four keys, except that the design model ``[design] friction =
+    "lugre"`` reads ``sigma0`` and ``sigma1`` too (whatever ``model`` is).
     """
 
     J: float
@@ -185,12 +201,18 @@ class Config:
         """Values of the primary symbols (``PO`` as a fraction, ``T`` the sample time).
 
         ``Pv`` and ``Pp`` are absent when they are to be chosen automatically.
+        ``sigma0``, ``sigma1`` are the plant's with ``friction = "lugre"`` and 0 otherwise
+        (no other design model's closed forms hold them), so a true-plant model's keys
+        never change another design's numbers.
         """
         d, r = self.design, self.reference
+        lugre = d.friction == "lugre"
         out = {
             "J": self.plant.J, "Fc": self.plant.Fc, "Fv": self.plant.Fv,
             "lam": d.lam, "T": d.sample_time, "Ts": d.settling_time,
             "PO": d.overshoot / 100.0, "A": r.amplitude, "omega": r.omega,
+            "sigma0": float(self.plant.sigma0) if lugre else 0.0,
+            "sigma1": float(self.plant.sigma1) if lugre else 0.0,
         }
         if d.Pv is not None:
             out["Pv"] = d.Pv
@@ -294,8 +316,12 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
             if key not in VALID_KEYS[name]:
                 raise ConfigError(f"unknown key {name}.{key}; valid keys of [{name}] are "
                                   + ", ".join(VALID_KEYS[name]))
-    plant = _plant(raw["plant"])
+    # The design model's keys are allowed in [plant] whatever the true plant; an invalid
+    # friction value is reported by _design below.
+    plant = _plant(raw["plant"], raw["design"].get("friction"))
     design = _design(raw["design"])
+    if design.friction == "lugre" and design.loop == "velocity":
+        raise UnplaceableLoopError(LUGRE_VELOCITY_LOOP)
     reference = _reference(raw["reference"])
     limits = _limits(raw["limits"])
     return Config(plant=plant, design=design, reference=reference, limits=limits)
@@ -324,7 +350,7 @@ def _positive(table: str, key: str, value: Any, what: str = "") -> float:
     return v
 
 
-def _plant(values: dict[str, Any]) -> Plant:
+def _plant(values: dict[str, Any], friction: Any = None) -> Plant:
     for key in ("J", "Fc", "Fv"):
         if key not in values:
             raise ConfigError(f"plant.{key} is missing; [plant] needs J (> 0), Fc (>= 0) and Fv (>= 0)")
@@ -335,15 +361,23 @@ def _plant(values: dict[str, Any]) -> Plant:
         if v < 0:
             raise ParameterError(f"plant.{key} = {values[key]!r} is negative; friction must be >= 0")
         out[key] = v
-    out.update(_plant_model(values, out["Fc"]))
+    out.update(_plant_model(values, out["Fc"], friction))
     return Plant(**out)
 
 
-def _plant_model(values: dict[str, Any], Fc: float) -> dict[str, Any]:
-    """``model`` and the dynamic-friction keys it needs (``PLANT_MODEL_KEYS``), checked."""
+def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None) -> dict[str, Any]:
+    """``model`` and the dynamic-friction keys it needs (``PLANT_MODEL_KEYS``), checked.
+
+    A key is required, and allowed, when the true plant (``model``) or the design model
+    (``[design] friction``, ``DESIGN_MODEL_KEYS``) uses it.
+    """
     model = _choice("plant", "model", values.get("model", "coulomb"), PLANT_MODELS)
-    needed = PLANT_MODEL_KEYS[model]
-    uses = ", ".join(needed) if needed else "none of Fs, vs, sigma0, sigma1"
+    design_keys = DESIGN_MODEL_KEYS.get(friction, ()) if isinstance(friction, str) else ()
+    needed = PLANT_MODEL_KEYS[model] + tuple(k for k in design_keys
+                                              if k not in PLANT_MODEL_KEYS[model])
+    uses = ", ".join(PLANT_MODEL_KEYS[model]) or "none of Fs, vs, sigma0, sigma1"
+    if design_keys:
+        uses += f" (and design.friction = {friction!r} uses {', '.join(design_keys)})"
     out: dict[str, Any] = {"model": model}
     for key in ("Fs", "vs", "sigma0", "sigma1"):
         if key in values and key not in needed:
@@ -351,7 +385,11 @@ def _plant_model(values: dict[str, Any], Fc: float) -> dict[str, Any]:
                               f"{uses}; leave it out or choose a model that uses it")
     for key in needed:
         if key not in values:
-            raise ConfigError(f"plant.{key} is missing; plant.model = {model!r} needs {uses}")
+            if key in PLANT_MODEL_KEYS[model]:
+                who, keys = f"plant.model = {model!r}", PLANT_MODEL_KEYS[model]
+            else:
+                who, keys = f"design.friction = {friction!r} (the design model)", design_keys
+            raise ConfigError(f"plant.{key} is missing; {who} needs {', '.join(keys)}")
     if "Fs" in values:
         Fs = _number("plant", "Fs", values["Fs"])
         if Fs < Fc:
@@ -371,6 +409,9 @@ def _plant_model(values: dict[str, Any], Fc: float) -> dict[str, Any]:
     if model == "dahl" and Fc <= 0:
         raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'dahl' "
                              "(the Dahl model divides by Fc)")
+    if friction == "lugre" and Fc <= 0:
+        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with design.friction = 'lugre' (the "
+                             "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")
     if model == "lugre" and Fc <= 0:
         raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'lugre' (the "
                              "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")

@@ -147,6 +147,10 @@ def _inner_loop(d) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     cfg = d.config
     p, dsg = cfg.plant, cfg.design
     Fm = p.Fv + (p.Fc * dsg.lam if dsg.friction == "tanh" and dsg.deadbeat_model == "design" else 0.0)
+    # The LuGre design model: the bristle spring sigma0 on q (z = q) and the damping sigma1.
+    lugre = dsg.friction == "lugre" and dsg.deadbeat_model == "design"
+    spring = p.sigma0 if lugre else 0.0
+    Fm += p.sigma1 if lugre else 0.0
     J, Pv = p.J, d.Pv
     if dsg.loop == "velocity":
         K = d.K[0]
@@ -155,7 +159,7 @@ def _inner_loop(d) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         Cy, Cu = np.array([1.0, 0.0]), np.array([-K, 1.0])
     else:
         K1, K2, Pp = d.K[0], d.K[1], d.Pp
-        A = np.array([[0.0, 1.0, 0.0], [-K2 / J, -(Fm + K1) / J, 1 / J],
+        A = np.array([[0.0, 1.0, 0.0], [-(K2 + spring) / J, -(Fm + K1) / J, 1 / J],
                       [-Pv * Pp, -Pv, 0.0]])                      # x = (q, v, w)
         B = np.array([0.0, 0.0, Pv * Pp])
         Cy, Cu = np.array([1.0, 0.0, 0.0]), np.array([-K2, -K1, 1.0])

@@ -14,6 +14,7 @@ __all__ = [
     "NotCoprimeError",
     "DegreeError",
     "EffortLimitError",
+    "UnplaceableLoopError",
 ]
 
 
@@ -39,3 +40,8 @@ class DegreeError(SymdesignError, ArithmeticError):
 
 class EffortLimitError(ParameterError):
     """No Diophantine degree (up to ``max_extra_degree``) meets a peak-command or peak-force limit."""
+
+
+class UnplaceableLoopError(ConfigError):
+    """The chosen loop structure cannot place the poles of the chosen design model for any
+    gain (the LuGre velocity loop keeps a closed-loop pole at ``s = 0``)."""

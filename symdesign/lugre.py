@@ -62,27 +62,21 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from .friction import bristle_rate, stribeck_curve
 from .placement import placement_gains
 from .specs import itae_polynomial, loop_specs, target_polynomial
-from .statespace import LinearModel, Rank
-from .symbols import PRIMARY, Fc, Fv, J, s
+from .statespace import LinearModel, Rank, presliding_jacobian
+from .symbols import PRIMARY, Fc, Fs, Fv, J, s, sigma0, sigma1, vs
 
 __all__ = ["Fs", "vs", "sigma0", "sigma1", "LUGRE_SYMBOLS", "stribeck_curve", "LuGreDynamics",
            "lugre_dynamics", "linearize_lugre", "lugre_controllability", "lugre_observability",
            "velocity_loop_polynomial", "position_loop_target", "position_loop_gains",
            "LuGreDesign", "design_position_loop"]
 
-Fs, vs, sigma0 = sp.symbols("Fs vs sigma0", positive=True)
-sigma1 = sp.Symbol("sigma1", nonnegative=True)
 #: name -> symbol of the LuGre plant's parameters.
 LUGRE_SYMBOLS: dict[str, sp.Symbol] = {"J": J, "Fc": Fc, "Fv": Fv, "Fs": Fs, "vs": vs,
                                        "sigma0": sigma0, "sigma1": sigma1}
 _q, _v, _z, _u = sp.symbols("q v z u", real=True)
-
-
-def stribeck_curve(v: sp.Expr) -> sp.Expr:
-    """``g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)``."""
-    return Fc + (Fs - Fc) * sp.exp(-((v / vs) ** 2))
 
 
 @dataclass(frozen=True)
@@ -101,7 +95,7 @@ class LuGreDynamics:
 
 def lugre_dynamics() -> LuGreDynamics:
     """The LuGre plant's equations of motion in ``(q, v, z)``."""
-    zdot = _v - sigma0 * sp.Abs(_v) * _z / stribeck_curve(_v)
+    zdot = bristle_rate(_v, _z)
     friction = sigma0 * _z + sigma1 * zdot + Fv * _v
     f = sp.Matrix([_v, (_u - friction) / J, zdot])
     return LuGreDynamics(x=sp.Matrix([_q, _v, _z]), u=_u, f=f, friction=friction)
@@ -115,17 +109,8 @@ def linearize_lugre(output: str = "position") -> LinearModel:
     ``[-1, 1]`` (any element of the subdifferential); the Jacobian at rest must not
     depend on ``s0``, which is checked (see the module docstring for why it does not).
     """
-    dyn = lugre_dynamics()
-    s0 = sp.Symbol("s0", real=True)
-    # d|v|/dv = sign(v); replace it by s0 so that no value at v = 0 is assumed.
-    A_any = dyn.f.jacobian(dyn.x).replace(sp.sign, lambda arg: s0)
-    at_rest = {_q: 0, _v: 0, _z: 0, _u: 0}
-    A = sp.simplify(A_any.subs(at_rest))
-    if A.has(s0):                                      # pragma: no cover - a derivation bug
-        raise ArithmeticError("the LuGre Jacobian at rest depends on the value of d|v|/dv at 0")
-    B = sp.simplify(dyn.f.jacobian(sp.Matrix([dyn.u])).subs(at_rest))
-    C = _output_row(output, ("q", "v", "z"))
-    return LinearModel(loop=output, states=("q", "v", "z"), A=A, B=B, C=C, D=sp.zeros(1, 1))
+    # The same derivation as the design model "lugre" (symdesign.statespace).
+    return presliding_jacobian(output)
 
 
 def _output_row(output: str, states: tuple[str, ...]) -> sp.Matrix:

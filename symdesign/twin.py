@@ -25,8 +25,8 @@ from typing import Any
 import control
 import numpy as np
 
-from .config import Config, DesignOptions, Plant, Reference
-from .errors import ConfigError, DegreeError, NotCoprimeError
+from .config import LUGRE_VELOCITY_LOOP, Config, DesignOptions, Plant, Reference
+from .errors import ConfigError, DegreeError, NotCoprimeError, UnplaceableLoopError
 
 __all__ = ["numeric_design"]
 
@@ -134,6 +134,62 @@ def _plant_matrices(loop: str, J: float, F: float) -> tuple[np.ndarray, np.ndarr
     B = np.array([[0.0], [1.0 / J]])
     C = np.array([[1.0, 0.0]])
     return A, B, C
+
+
+def _lugre_field(plant: Plant):
+    """LuGre's ``x' = f(x, u)``, ``x = (q, v, z)``, in plain floats.
+
+    ``z' = v - sigma0 |v| z / g(v)`` with ``g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)``;
+    ``g = Fc`` when the true plant gives no ``Fs``, ``vs`` (they do not enter the
+    linearization at rest).
+    """
+    J, Fc, Fv = plant.J, plant.Fc, plant.Fv
+    s0, s1 = float(plant.sigma0), float(plant.sigma1)
+
+    def g(v: float) -> float:
+        if plant.Fs is None or plant.vs is None:
+            return Fc
+        return Fc + (plant.Fs - Fc) * math.exp(-((v / plant.vs) ** 2))
+
+    def f(x: np.ndarray, u: float) -> np.ndarray:
+        q, v, z = x
+        zdot = v - s0 * abs(v) * z / g(v)
+        return np.array([v, (u - s0 * z - s1 * zdot - Fv * v) / J, zdot])
+    return f
+
+
+def _lugre_matrices(loop: str, plant: Plant) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The LuGre design model: a numeric Jacobian at rest, restricted to ``z = q``.
+
+    Central differences of :func:`_lugre_field` at ``x = 0, u = 0``, one coordinate at a
+    time.  Along each such line ``|v| z`` is zero, so the field is linear there and the
+    differences are exact up to rounding (the kink of ``|v|`` is never crossed with a
+    non-zero ``z``).  Rows ``q`` and ``z`` of ``(A, B)`` agree (``q - z`` is a
+    constant of the linear motion); on the invariant subspace ``z = q`` the model in
+    ``(q, v)`` is ``x3 = M x2`` with ``M = [[1, 0], [0, 1], [1, 0]]``:
+    ``A2 = M^+ A3 M``, ``B2 = M^+ B3``.
+
+    Raises
+    ------
+    UnplaceableLoopError
+        For the velocity loop (its integrator cancels the plant's zero at ``s = 0``).
+    """
+    if loop == "velocity":
+        raise UnplaceableLoopError(LUGRE_VELOCITY_LOOP)
+    f = _lugre_field(plant)
+    x0 = np.zeros(3)
+    h = 1e-3
+    A3 = np.zeros((3, 3))
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = h
+        A3[:, i] = (f(x0 + e, 0.0) - f(x0 - e, 0.0)) / (2 * h)
+    B3 = ((f(x0, h) - f(x0, -h)) / (2 * h)).reshape(3, 1)
+    M = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    if not (np.allclose(A3[0], A3[2], rtol=1e-12, atol=0) and B3[0, 0] == B3[2, 0]):
+        raise ArithmeticError("q - z is not a constant of the LuGre linearization")  # pragma: no cover
+    Mp = np.linalg.pinv(M)
+    return Mp @ A3 @ M, Mp @ B3, np.array([[1.0, 0.0]])
 
 
 def _state_gains(A: np.ndarray, B: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -523,7 +579,9 @@ def _floats(x: Any) -> list[float]:
 def numeric_design(cfg: Config) -> dict:
     """Compute a design numerically, independently of the symbolic derivation.
 
-    Gains come from :func:`control.acker` on the linearized design model, the
+    Gains come from :func:`control.acker` on the linearized design model (for
+    ``friction = "lugre"`` a finite-difference Jacobian of LuGre at rest restricted to
+    ``z = q``, :func:`_lugre_matrices`), the
     inner closed loop from an augmented state space converted with
     :func:`control.ss2tf`, its zero-order-hold model from
     :func:`control.sample_system`, and the deadbeat polynomials from Sylvester
@@ -609,14 +667,18 @@ def numeric_design(cfg: Config) -> dict:
     zeta, wn = _spec(d)
     target = _target_den(d.loop, zeta, wn)
 
-    Fm = _design_damping(p, d)
-    A, B, C = _plant_matrices(d.loop, p.J, Fm)
+    if d.friction == "lugre":
+        A, B, C = _lugre_matrices(d.loop, p)
+    else:
+        A, B, C = _plant_matrices(d.loop, p.J, _design_damping(p, d))
     K = _state_gains(A, B, target)
     controllable = bool(np.linalg.matrix_rank(control.ctrb(A, B)) == A.shape[0])
     observable = bool(np.linalg.matrix_rank(control.obsv(A, C)) == A.shape[0])
 
-    F_loop = Fm if d.deadbeat_model == "design" else p.Fv
-    A_loop, B_loop, _ = _plant_matrices(d.loop, p.J, F_loop)
+    if d.deadbeat_model == "design":
+        A_loop, B_loop = A, B
+    else:
+        A_loop, B_loop, _ = _plant_matrices(d.loop, p.J, p.Fv)
     cl = _closed_loop(d.loop, A_loop, B_loop, K, Pv, Pp)
     num, den = _tf_arrays(cl)
     num = _strip_leading(num, den)
