@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: d29d6aa5a9fb95a1dd8c34403aaf1b56ff80f8ee9d442cefee9e2e015bc012a7.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 9f603614b1f1a09e1624431049b66f5a3721bf1806bddcf8b58b8b3b0d922eb1.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: d29d6aa5a9fb95a1dd8c34403aaf1b56ff80f8ee9d442cefee9e2e015bc012a7.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 9f603614b1f1a09e1624431049b66f5a3721bf1806bddcf8b58b8b3b0d922eb1.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 791e9dcfe8896090df8e3fa2bf5fad9e40dc60e3e46f6a82a7164d5f9c0f543c.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: ef0d5be674d37f19db31e1f7018486cde6ce439cd57cb12a7a4d8556a327200d.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 791e9dcfe8896090df8e3fa2bf5fad9e40dc60e3e46f6a82a7164d5f9c0f543c.
+Derivation hash: 2bd9f18bab568dfc; spec hash: ef0d5be674d37f19db31e1f7018486cde6ce439cd57cb12a7a4d8556a327200d.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 4bf10f1cfa97c6a3fe2d719fa8d5b38af3f289a86b130b7235d0124c9c3d5822.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: f428e864ee6f230cea488fc26a3bd62fe4d23ff7b13cabcb875f01bb357c9061.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 4bf10f1cfa97c6a3fe2d719fa8d5b38af3f289a86b130b7235d0124c9c3d5822.
+Derivation hash: 2bd9f18bab568dfc; spec hash: f428e864ee6f230cea488fc26a3bd62fe4d23ff7b13cabcb875f01bb357c9061.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: ee0cd87ce9c541e582379160d96c3efb5183ef275e6ce2aee5d7f894721d8d31.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: fe25ca9e3eb032a6fa222cd2003d192762f822acec2775a8cce46909f9319d45.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: ee0cd87ce9c541e582379160d96c3efb5183ef275e6ce2aee5d7f894721d8d31.
+Derivation hash: 2bd9f18bab568dfc; spec hash: fe25ca9e3eb032a6fa222cd2003d192762f822acec2775a8cce46909f9319d45.
 
 Design parameters::
 

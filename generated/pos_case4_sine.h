@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 0aee8f6a8460944b500ace5f938e474ac9193aa3781a9479ed66ebaccc4daae8.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 667f9e750e141dd436683d7a785b70761f54d80f97072e8dd74899a6fd7716e2.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

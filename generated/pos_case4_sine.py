@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 0aee8f6a8460944b500ace5f938e474ac9193aa3781a9479ed66ebaccc4daae8.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 667f9e750e141dd436683d7a785b70761f54d80f97072e8dd74899a6fd7716e2.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: b738eee1862961b8353b54fb7600f8eb6cfc5072a0d551c77f69f0fb11e5f341.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 6e5c4fcd35cf4e40ee1ac9314f29804e73bb7cd4762a667fbaf684e5cc3329e4.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: b738eee1862961b8353b54fb7600f8eb6cfc5072a0d551c77f69f0fb11e5f341.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 6e5c4fcd35cf4e40ee1ac9314f29804e73bb7cd4762a667fbaf684e5cc3329e4.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 7bf678caf8cd2505b97472cabd10a6efb1db2b1f8a691b31356b5066cee47c72.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: cd939feb7a5afa7e44d33422eefa5493539369409133d20c68e41d9f33b8c2e8.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 7bf678caf8cd2505b97472cabd10a6efb1db2b1f8a691b31356b5066cee47c72.
+Derivation hash: 2bd9f18bab568dfc; spec hash: cd939feb7a5afa7e44d33422eefa5493539369409133d20c68e41d9f33b8c2e8.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 00bf7a673e5bcae4b5ea3a9662d9c7988235ac081dfdd503520b6d7a6f3de159.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 98214ea7ad41f7a112e8385b0bdc2042e7b790951b83f0e3288daf32e3fe1008.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

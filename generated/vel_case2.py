@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 00bf7a673e5bcae4b5ea3a9662d9c7988235ac081dfdd503520b6d7a6f3de159.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 98214ea7ad41f7a112e8385b0bdc2042e7b790951b83f0e3288daf32e3fe1008.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: b511fcebbc2477d2e2eac938f88d43e4f7aa400df82ecf57d89f6e4383cd8c22.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 87443fe75521447859455f220fb6c0c7b2818a5ccb680958de10f401611b7c86.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

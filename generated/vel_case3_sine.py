@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: b511fcebbc2477d2e2eac938f88d43e4f7aa400df82ecf57d89f6e4383cd8c22.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 87443fe75521447859455f220fb6c0c7b2818a5ccb680958de10f401611b7c86.
 
 Design parameters::
 

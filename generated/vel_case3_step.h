@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 751849a28033b7bed57c598bbf7ad6bdf1dba18cc4ae54c70941b4b2d9e20c6f.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 11f16cab4d28f9c49ad353f7cfb0f812445e3cba6573041631891d21e9573005.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 751849a28033b7bed57c598bbf7ad6bdf1dba18cc4ae54c70941b4b2d9e20c6f.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 11f16cab4d28f9c49ad353f7cfb0f812445e3cba6573041631891d21e9573005.
 
 Design parameters::
 

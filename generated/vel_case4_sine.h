@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 640732e5cdd578b3bab27b5459112d2d7a32fe33e410094893a2cbceca4923ff.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 3249153cfb651e820ddffbbea09989f82657cac58969ea481f73043b693bbd2b.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

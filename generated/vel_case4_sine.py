@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 59e765bd54b97514; spec hash: 640732e5cdd578b3bab27b5459112d2d7a32fe33e410094893a2cbceca4923ff.
+Derivation hash: 2bd9f18bab568dfc; spec hash: 3249153cfb651e820ddffbbea09989f82657cac58969ea481f73043b693bbd2b.
 
 Design parameters::
 

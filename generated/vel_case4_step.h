@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 59e765bd54b97514; spec hash: 0df6e073c972afadd7ea9d419f8733a491679a162b95b9704a1aca5e964d453b.
+ * Derivation hash: 2bd9f18bab568dfc; spec hash: 5d92f7c8ceb1b8c6048033212fa6237196b91335a15142e908d2b9f414b74efa.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

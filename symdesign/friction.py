@@ -52,7 +52,8 @@ def bristle_rate(v: sp.Expr, z: sp.Expr) -> sp.Expr:
 
 
 def friction_force(model: str, v: sp.Expr, z: sp.Expr | None = None) -> sp.Expr:
-    """The friction force ``F`` of ``model``; ``lugre`` needs the bristle deflection ``z``."""
+    """The friction force ``F`` of ``model``; ``lugre``'s is written in the bristle
+    deflection ``z`` (the symbol ``z`` when it is not given)."""
     if model == "omit":
         return Fv * v
     if model == "tanh":
@@ -61,7 +62,7 @@ def friction_force(model: str, v: sp.Expr, z: sp.Expr | None = None) -> sp.Expr:
         return Fc * sp.sign(v) + Fv * v
     if model == "lugre":
         if z is None:
-            raise ValueError("the LuGre friction force depends on the bristle deflection z; pass z")
+            z = sp.Symbol("z", real=True)
         return sigma0 * z + sigma1 * bristle_rate(v, z) + Fv * v
     raise ValueError(f"friction model {model!r} is not one of {', '.join(MODELS)}")
 
