@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: dbc35a2bc26517abee88d84c9c412024d5700430bd8b12676d680841e517fe1b.
+ * Derivation hash: af14d74e33537079; spec hash: 2fbf74bd11d29e161a22cc6cf9883f8bdb1475bfb484cf4c515393f38b33cf33.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 17d447e5101d1f4f; spec hash: dbc35a2bc26517abee88d84c9c412024d5700430bd8b12676d680841e517fe1b.
+Derivation hash: af14d74e33537079; spec hash: 2fbf74bd11d29e161a22cc6cf9883f8bdb1475bfb484cf4c515393f38b33cf33.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 8f1d472456be7a75468a7daaca5525b5483b718397e5b970c556877c3882affe.
+ * Derivation hash: af14d74e33537079; spec hash: 9dcdba33b05ee9a319715d298fade089104d4a54d4057ef304039687412055a0.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: c5c6c281a52056d3452f8da436f712e70ae0a8e0b6cc9722cef48fbcc9a63411.
+ * Derivation hash: af14d74e33537079; spec hash: 87f1abad393295da8dcf8bcb6bcf922497b7000b04997e23f7ecb8594bc91318.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 17d447e5101d1f4f; spec hash: c5c6c281a52056d3452f8da436f712e70ae0a8e0b6cc9722cef48fbcc9a63411.
+Derivation hash: af14d74e33537079; spec hash: 87f1abad393295da8dcf8bcb6bcf922497b7000b04997e23f7ecb8594bc91318.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 0e361eddd721fb50a6281252c069910d1a3f15f01231ba0b1bec4df823a56148.
+ * Derivation hash: af14d74e33537079; spec hash: 0530c381071c1815de1476a950be1ed59d1d4a162cb2f5618bf5adf7f71df936.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

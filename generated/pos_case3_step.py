@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 17d447e5101d1f4f; spec hash: 0e361eddd721fb50a6281252c069910d1a3f15f01231ba0b1bec4df823a56148.
+Derivation hash: af14d74e33537079; spec hash: 0530c381071c1815de1476a950be1ed59d1d4a162cb2f5618bf5adf7f71df936.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 50c88f554fa62b70d7a4a0fc661dd07e6c2378246a4e7c88068427e943e2902a.
+ * Derivation hash: af14d74e33537079; spec hash: 0c8c19b6010bd0f6e3ae562dd54fd4d29e6717d2bb58e4dc517a122ae1837594.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 9e00d07fcec1538068bacf5d1893806cedaa1370b8b3984722c88b32267cceec.
+ * Derivation hash: af14d74e33537079; spec hash: 932a743b4a4e33f8c8a5f5c65716067f302d7e295d9c8a864e10ca67cc13c3c9.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 58b58182c09f3649e820c11b779622d047c98efda9af7a034d2f0109707530be.
+ * Derivation hash: af14d74e33537079; spec hash: 647fcb8549d8bf8028f2464546349e77cacb88c1dacbf8d1160548cc8ff2e30a.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

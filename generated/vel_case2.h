@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 076a7e853e07966158240310b3ce6c416477aeef50756a1b59f2ae7b45525b6a.
+ * Derivation hash: af14d74e33537079; spec hash: 7fd7510f0225736a58fa3437f97530c661f09b69b053e5cc8ea8d7ddb3e0a380.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 9ac339c44c92864404b5759ee10e787323b84eef4eb4f343d1c44f94bdf937c7.
+ * Derivation hash: af14d74e33537079; spec hash: ee7b24d7260d080e97d42547b00b5c276b17fd8d7ffd3b034693932e565e9308.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

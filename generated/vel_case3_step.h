@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: eb4d5edabdf1b249d8cbfbb434276b3ed859a02888e651f34a000ae808c74e05.
+ * Derivation hash: af14d74e33537079; spec hash: ce4b77151ee6293c8dc20520347710f5c6858816c3f2f6b510e58884ff3f5274.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

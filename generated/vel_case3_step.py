@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 17d447e5101d1f4f; spec hash: eb4d5edabdf1b249d8cbfbb434276b3ed859a02888e651f34a000ae808c74e05.
+Derivation hash: af14d74e33537079; spec hash: ce4b77151ee6293c8dc20520347710f5c6858816c3f2f6b510e58884ff3f5274.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: 8cd64a3d064cb561797e4f8a7554c80db261effeadeb28214cb824354494ad25.
+ * Derivation hash: af14d74e33537079; spec hash: f7e6dc41499b3f855e196000e04db0dfaf7b0ee3958b4c0218e9d8739ff171e5.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

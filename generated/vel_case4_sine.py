@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 17d447e5101d1f4f; spec hash: 8cd64a3d064cb561797e4f8a7554c80db261effeadeb28214cb824354494ad25.
+Derivation hash: af14d74e33537079; spec hash: f7e6dc41499b3f855e196000e04db0dfaf7b0ee3958b4c0218e9d8739ff171e5.
 
 Design parameters::
 

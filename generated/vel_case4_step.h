@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 17d447e5101d1f4f; spec hash: a502b9c020a32163eaf61102eaf23a5de19b1696805e8c56c6e90689a4843e4d.
+ * Derivation hash: af14d74e33537079; spec hash: a4bd058d199c22bd0f8ef419b214588eac7dd8b06b90f45e6f826e20fb7d3fa6.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 17d447e5101d1f4f; spec hash: a502b9c020a32163eaf61102eaf23a5de19b1696805e8c56c6e90689a4843e4d.
+Derivation hash: af14d74e33537079; spec hash: a4bd058d199c22bd0f8ef419b214588eac7dd8b06b90f45e6f826e20fb7d3fa6.
 
 Design parameters::
 

@@ -76,6 +76,11 @@ def _check_values(name: str, x: np.ndarray, cfg: Config) -> None:
         "omega": (lambda v: v > 0, "> 0 (rad/s)"), "A": (lambda v: v != 0, "non-zero"),
         "lam": ((lambda v: v > 0) if cfg.design.friction == "tanh" else (lambda v: v == v),
                 "> 0 with friction = 'tanh'"),
+        # The LuGre design model's bristles (0, and unused, with the other design models).
+        "sigma0": ((lambda v: v > 0) if cfg.design.friction == "lugre" else (lambda v: v == 0),
+                   "> 0 with friction = 'lugre' (0 otherwise)"),
+        "sigma1": ((lambda v: v >= 0) if cfg.design.friction == "lugre" else (lambda v: v == 0),
+                   ">= 0 with friction = 'lugre' (0 otherwise)"),
     }
     ok, what = rules[name]
     bad = ~(np.isfinite(x) & ok(x))

@@ -141,3 +141,16 @@ def test_batch_refuses_effort_limits():
     cfg = load_config("examples/velocity_settling.toml", ["design.peak_command=1.5"])
     with pytest.raises(ConfigError, match="peak_command = 1.5"):
         batch_design(cfg, {"J": [0.002, 0.003]})
+
+
+def test_batch_over_lugre_bristles_equals_single_designs():
+    cfg = load_config("examples/position_lugre.toml")
+    sigma0 = np.array([5e4, 1e5, 2e5])
+    b = batch_design(cfg, {"sigma0": sigma0})
+    for i, s0 in enumerate(sigma0.tolist()):
+        d = design(load_config("examples/position_lugre.toml", [f"plant.sigma0={s0!r}"]))
+        for key in ("K", "Np", "Dp", "N1", "N2", "Dc"):
+            a, ref = np.asarray(getattr(b, key)[i]), np.asarray(getattr(d, key))
+            assert np.max(np.abs(a - ref)) <= 1e-12 * np.max(np.abs(ref)), key
+    with pytest.raises(ParameterError, match="sigma0"):
+        batch_design(load_config("examples/position_settling.toml"), {"sigma0": [1e5]})
