@@ -13,6 +13,13 @@ case     design model                controller
 twin's control law (:mod:`symdesign.twin_law`, built from
 :func:`symdesign.twin.numeric_design`) on the same scenarios and reports the largest
 difference between the two trajectories.
+
+Examples
+--------
+>>> from symdesign.config import load_config
+>>> base = load_config("examples/velocity_settling.toml")
+>>> [(c, case_config(base, c).design.friction, case_config(base, c).design.controller) for c in CASES]
+[(1, 'omit', 'pole_placement'), (2, 'tanh', 'pole_placement'), (3, 'omit', 'deadbeat'), (4, 'tanh', 'deadbeat')]
 """
 
 from __future__ import annotations
