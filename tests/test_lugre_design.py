@@ -133,8 +133,15 @@ def test_symbolic_design_equals_twin(which, J, Fv, sigma0, sigma1, Ts, po, u, v,
     assume(np.all(poles.real < 0))
     cfg = config(Pv, Pp, 10.0**r / float(np.max(np.abs(poles.real))))
     note(f"config: {cfg.to_dict()}")
+    # The twin forms the closed loop numerically from K1 = 2 zeta wn J - Fv - sigma1 and
+    # K2 = J wn^2 - sigma0: its coefficients (Fv + sigma1 + K1)/J and (sigma0 + K2)/J + Pv/J
+    # cancel terms larger than themselves by these factors, and lose as many digits (the
+    # symbolic side cancels exactly).  The tolerance carries that conditioning.
+    zeta = float(derive(cfg.structure()).evaluate(cfg.numbers())["zeta"])
+    cancel = max(1.0, sigma0 / (J * wn**2 + Pv), (Fv + sigma1) / (2 * zeta * wn * J))
+    note(f"cancellation factor {cancel:.3g}")
     try:
-        rep = compare(cfg, tol=1e-9)
+        rep = compare(cfg, tol=max(1e-9, 1e-14 * cancel))
     except NotCoprimeError:
         assume(False)
     assert rep.ok, {d.quantity: d.difference for d in rep.differences if not d.ok}
