@@ -19,7 +19,8 @@ from typing import Any
 
 import sympy as sp
 
-__all__ = ["constants", "outer_terms", "inner_terms", "number"]
+__all__ = ["constants", "outer_terms", "inner_terms", "number", "compensation_terms",
+           "compensation_constants", "compensation_fields"]
 
 
 def number(x: float) -> str:
@@ -49,7 +50,7 @@ def constants(spec: dict[str, Any]) -> list[tuple[str, str]]:
     out += [("Pv", number(spec["Pv"])), ("Ti", number(spec["Ti"]))]
     if spec.get("Pp") is not None:
         out.append(("Pp", number(spec["Pp"])))
-    return out
+    return out + compensation_constants(spec)
 
 
 def _print(expr: sp.Expr, lang: str) -> str:
@@ -90,4 +91,122 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
         rv = sym(n["const"]("Pp")) * (c - q)
         u = _sum([(1, w), (-1, sym(n["const"]("K_0")) * v), (-1, sym(n["const"]("K_1")) * q)])
     incr = sym(n["const"]("Ti")) * sym(n["const"]("Pv")) * (rv_name - v)
+    comp = spec.get("compensation")
+    if comp is not None:
+        u = u + _compensation_force(comp, n)
     return {"rv": _print(rv, lang), "u": _print(u, lang), "dw": _print(incr, lang)}
+
+
+# ---------------------------------------------------------------- friction compensation (issue 7)
+# The compensation adds to the inner law (README, "Friction compensation"):
+#   dfc   = max(-Fc, dfc + Ti gamma (sv (u1 - Fv_half (v + v1) - J_Ti (v - v1)) - Fc - dfc))
+#           only while slipping one way over the last Ti (sgn v1 = sgn v = sv != 0): the
+#           adaptive Coulomb estimate Fc + dfc follows the friction force the velocity
+#           model J v' = u - Fv v - Fc sgn(v) implies, at the rate gamma (1/s)
+#   s_ff  = sgn(x) or tanh(lam x), x = rv ("reference") or v ("measured": 0 while |v| < deadzone)
+#   d_hat = p - obs_gain v                                (disturbance observer)
+#   u*   += (Fc + dfc) s_ff + d_hat                       (dfc = 0 unless adaptive)
+#   p    += obs_beta (u - Fv v - d_hat)                   (observer, from the applied u)
+#   v1, u1 = v, u                                         (adaptive: the last v and applied u)
+# The states dfc (the estimate's deviation from the design's Fc), v1, u1 and p start at zero.
+
+def compensation_constants(spec: dict[str, Any]) -> list[tuple[str, str]]:
+    """``(name, value)`` of the compensation's constants; none without compensation."""
+    comp = spec.get("compensation")
+    if comp is None:
+        return []
+    out = []
+    if comp["feedforward"] != "none":
+        out.append(("Fc", number(comp["Fc"])))
+        if comp["shape"] == "tanh":
+            out.append(("lam", number(comp["lam"])))
+        if comp["feedforward"] == "measured":
+            out.append(("deadzone", number(comp["deadzone"])))
+    if comp["estimator"] == "adaptive":
+        out += [("gamma", number(comp["gamma"])), ("Fv_half", number(comp["Fv"] / 2.0)),
+                ("J_Ti", number(comp["J"] / comp["Ti"]))]
+    if comp["estimator"] == "observer":
+        out += [("Fv", number(comp["Fv"])), ("obs_beta", number(comp["obs_beta"])),
+                ("obs_gain", number(comp["obs_gain"]))]
+    return out
+
+
+def compensation_fields(spec: dict[str, Any]) -> list[str]:
+    """State fields the compensation adds after ``w``: ``dfc, v1, u1`` (adaptive), ``p`` (observer)."""
+    comp = spec.get("compensation")
+    if comp is None:
+        return []
+    return (["dfc", "v1", "u1"] if comp["estimator"] == "adaptive" else []) + (
+        ["p"] if comp["estimator"] == "observer" else [])
+
+
+def _compensation_force(comp: dict[str, Any], n: dict[str, Any]) -> sp.Expr:
+    sym = sp.Symbol
+    force = sp.S.Zero
+    if comp["feedforward"] != "none":
+        fc = sym(n["const"]("Fc"))
+        if comp["estimator"] == "adaptive":
+            fc = fc + sym(n["state"]("dfc"))
+        force += fc * sym("s_ff")
+    if comp["estimator"] == "observer":
+        force += sym("d_hat")
+    return force
+
+
+def _sgn(x: str, lang: str) -> str:
+    return f"(({x} > 0.0) - ({x} < 0.0))" if lang == "python" else f"(double)(({x} > 0.0) - ({x} < 0.0))"
+
+
+def compensation_terms(spec: dict[str, Any], lang: str) -> dict[str, str | None]:
+    """The compensation's code: ``s_ff``, ``d_hat``, the ``dfc`` update and its condition
+    ``slipping`` and sign ``sv``, the ``p`` update.
+
+    Each is ``None`` when its part is off.
+
+    Examples
+    --------
+    >>> comp = {"feedforward": "measured", "shape": "sgn", "estimator": "adaptive"}
+    >>> t = compensation_terms({"name": "v", "compensation": comp}, "python")
+    >>> t["s_ff"]
+    '0.0 if -self.deadzone < v < self.deadzone else ((v > 0.0) - (v < 0.0))'
+    >>> t["slipping"]
+    '(self._v1 > 0.0 and v > 0.0) or (self._v1 < 0.0 and v < 0.0)'
+    """
+    comp = spec["compensation"]
+    n = _names(spec, lang)
+    sym = sp.Symbol
+    const, state = n["const"], n["state"]
+    out: dict[str, str | None] = {"s_ff": None, "d_hat": None, "dfc": None, "p": None,
+                                  "dfc_floor": None, "slipping": None, "sv": None}
+    ff = comp["feedforward"]
+    if ff != "none":
+        x = "rv" if ff == "reference" else "v"
+        if comp["shape"] == "tanh":
+            arg = _print(sym(const("lam")) * sym(x), lang)
+            shape = f"math.tanh({arg})" if lang == "python" else f"tanh({arg})"
+        else:
+            shape = _sgn(x, lang)
+        if ff == "measured":
+            dz = const("deadzone")
+            if lang == "python":
+                shape = f"0.0 if -{dz} < v < {dz} else {shape}"
+            else:
+                shape = f"(v > -{dz} && v < {dz}) ? 0.0 : {shape}"
+        out["s_ff"] = shape
+    if comp["estimator"] == "adaptive":
+        v, v1, u1, dfc = sym("v"), sym(state("v1")), sym(state("u1")), sym(state("dfc"))
+        friction = sym("sv") * (u1 - sym(const("Fv_half")) * (v + v1) - sym(const("J_Ti")) * (v - v1))
+        step = sym(const("Ti")) * sym(const("gamma")) * (friction - sym(const("Fc")) - dfc)
+        out["dfc"] = _print(dfc + step, lang)
+        out["dfc_floor"] = f"-{const('Fc')}"
+        out["sv"] = _sgn("v", lang)
+        v1s = state("v1")
+        out["slipping"] = (f"({v1s} > 0.0 and v > 0.0) or ({v1s} < 0.0 and v < 0.0)" if lang == "python"
+                           else f"({v1s} > 0.0 && v > 0.0) || ({v1s} < 0.0 && v < 0.0)")
+    if comp["estimator"] == "observer":
+        v = sym("v")
+        out["d_hat"] = _print(sym(state("p")) - sym(const("obs_gain")) * v, lang)
+        out["p"] = _print(sym(const("obs_beta")) * (sym("u") - sym(const("Fv")) * v - sym("d_hat")), lang)
+    return out
+
+# ---------------------------------------------------------------- end of friction compensation

@@ -31,7 +31,7 @@ import jinja2
 
 from symdesign.errors import ConfigError
 
-from .printing import constants, inner_terms, outer_terms
+from .printing import compensation_fields, compensation_terms, constants, inner_terms, outer_terms
 from .spec import spec_hash
 
 __all__ = ["LANGUAGES", "environment", "render_files", "write_atomic", "write_files"]
@@ -60,7 +60,7 @@ def environment() -> jinja2.Environment:
 def _state_fields(spec: dict[str, Any]) -> list[str]:
     return ([f"r{i}" for i in range(1, len(spec["N1"]))]
             + [f"y{i}" for i in range(1, len(spec["N2"]))]
-            + [f"c{i}" for i in range(1, len(spec["Dc"]))] + ["w"])
+            + [f"c{i}" for i in range(1, len(spec["Dc"]))] + ["w"] + compensation_fields(spec))
 
 
 def _shifts(spec: dict[str, Any], fmt) -> list[str]:
@@ -101,7 +101,34 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         "unused_outer": len(_state_fields(spec)) == 1,
         "config_lines": config_lines,
         "spec_hash": spec_hash(spec),
+        **_compensation_context(spec, lang),
     }
+
+
+def _compensation_context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
+    """``comp``: ``None`` without compensation (the templates then print what they always
+    did), else its code lines and a one-line description for the banners."""
+    comp = spec.get("compensation")
+    if comp is None:
+        return {"comp": None, "comp_doc": None, "needs_math": False}
+    parts = []
+    if comp["feedforward"] != "none":
+        x = "rv" if comp["feedforward"] == "reference" else "v"
+        shape = f"sgn({x})" if comp["shape"] == "sgn" else f"tanh(lam {x})"
+        fc = "(Fc + dfc)" if comp["estimator"] == "adaptive" else "Fc"
+        dz = (f", 0 while |v| < deadzone = {comp['deadzone']!r}"
+              if comp["feedforward"] == "measured" else "")
+        parts.append(f"u* += {fc} {shape} ({comp['feedforward']} feedforward{dz})")
+    if comp["estimator"] == "adaptive":
+        parts.append("adaptive Coulomb estimate Fc + dfc: while slipping one way, dfc += Ti gamma "
+                     "(sgn(v) (u1 - Fv (v + v1)/2 - J (v - v1)/Ti) - Fc - dfc), dfc >= -Fc "
+                     f"(gamma = {comp['gamma']!r} 1/s; v1, u1 the last v and applied u)")
+    if comp["estimator"] == "observer":
+        parts.append(f"u* += d_hat = p - obs_gain v, p += obs_beta (u - Fv v - d_hat) "
+                     f"(disturbance observer of J v' = u - Fv v - d, bandwidth "
+                     f"{comp['observer_bandwidth']!r} rad/s)")
+    return {"comp": compensation_terms(spec, lang), "comp_doc": "; ".join(parts),
+            "needs_math": comp["feedforward"] != "none" and comp["shape"] == "tanh"}
 
 
 def render_files(spec: dict[str, Any], *, languages: Iterable[str] = ("python", "c")

@@ -21,13 +21,14 @@ from __future__ import annotations
 import hashlib
 import json
 import keyword
+import math
 import re
 from typing import Any
 
 from symdesign.derivation import source_hash
 from symdesign.errors import ConfigError
 
-__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD"]
+__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "compensation_spec"]
 
 INNER_METHOD = ("forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held "
                 "while the motor force is saturated and the error drives it further "
@@ -73,6 +74,9 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
         "config": cfg.to_dict(),
         "derivation_hash": source_hash(),
     }
+    if cfg.compensation.enabled:
+        # Only when on: the spec (and so every file) of an uncompensated design is unchanged.
+        spec["compensation"] = compensation_spec(cfg)
     json.dumps(spec, sort_keys=True, allow_nan=False)   # the seam is plain data, or fails here
     return spec
 
@@ -80,3 +84,34 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
 def spec_hash(spec: dict[str, Any]) -> str:
     """SHA-256 of the spec's sorted JSON: equal hashes give byte-identical files."""
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+
+
+def compensation_spec(cfg) -> dict[str, Any]:
+    """Plain data of the friction compensation of ``cfg`` (``[compensation]`` on).
+
+    ``Fc`` is the design's Coulomb friction (the feedforward's, and the adaptive
+    estimate's starting value); ``obs_beta = 1 - exp(-L Ti)`` is the observer's pole
+    step at bandwidth ``L``, ``obs_gain = obs_beta J / Ti`` its velocity gain.
+
+    Examples
+    --------
+    >>> from symdesign.config import config_from_dict
+    >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+    ...                         "design": {"loop": "velocity", "Pv": 50.975},
+    ...                         "compensation": {"estimator": "observer"}})
+    >>> c = compensation_spec(cfg)
+    >>> c["feedforward"], c["estimator"], round(c["obs_beta"], 6)
+    ('none', 'observer', 0.09516)
+    """
+    comp, p, d = cfg.compensation, cfg.plant, cfg.design
+    Ti = d.inner_period
+    out: dict[str, Any] = {"feedforward": comp.feedforward, "shape": comp.shape,
+                           "estimator": comp.estimator, "Fc": p.Fc, "Fv": p.Fv, "J": p.J, "Ti": Ti,
+                           "lam": d.lam, "deadzone": comp.deadzone, "obs_beta": None,
+                           "obs_gain": None, "gamma": comp.adaptation_gain,
+                           "observer_bandwidth": comp.observer_bandwidth}
+    if comp.estimator == "observer":
+        beta = -math.expm1(-comp.observer_bandwidth * Ti)
+        out["obs_beta"] = beta
+        out["obs_gain"] = beta * p.J / Ti
+    return out

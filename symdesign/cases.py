@@ -76,7 +76,9 @@ def validate(cfg: Config, controller: Any, *, duration: float = 0.5, tol: float 
     """Simulate ``controller`` (a generated ``Controller``) and the twin's law alike.
 
     Both see the same plant, reference and disturbance; the continuous inner loop of
-    the twin uses the twin's own gains.
+    the twin uses the twin's own gains.  With ``[compensation]`` on only the digital
+    inner loop is compared: the compensation lives there, and the continuous inner loop
+    (the thesis's, uncompensated) would not exercise it.
     """
     from .evaluate import design
     from .twin import numeric_design
@@ -88,6 +90,8 @@ def validate(cfg: Config, controller: Any, *, duration: float = 0.5, tol: float 
         numeric = {**numeric, "N1": d.N1, "Q1": d.Q1}
     twin = twin_law(cfg, numeric)
     twin_gains = Gains(K=tuple(numeric["K"]), Pv=numeric["Pv"], Pp=numeric["Pp"])
+    if cfg.compensation.enabled:
+        inners = tuple(i for i in inners if i == "digital") or ("digital",)
     out = {}
     for inner in inners:
         for dist in disturbances:

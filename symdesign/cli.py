@@ -89,9 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
                          help="disturbance added to u: none, step (d = -1) or sine "
                               "(0.5 sin(2 pi 0.5 t)); default none")
         sp_.add_argument("--duration", type=float, default=1.0, help="seconds (default 1.0)")
-        sp_.add_argument("--inner", default="continuous", choices=("continuous", "digital"),
+        sp_.add_argument("--inner", default=None, choices=("continuous", "digital"),
                          help="inner loop: continuous (as in the thesis) or the generated "
-                              "digital one; default continuous")
+                              "digital one; default continuous, or digital when [compensation] "
+                              "is configured (the compensation runs in the digital inner loop)")
 
     sm = sub.add_parser("simulate", help="simulate the generated controller on the true plant")
     common(sm)
@@ -146,6 +147,24 @@ def _baseline_runs(cfg, sc, kinds: tuple[str, ...] = ("pid", "pid_ff")) -> dict[
             for kind in kinds}
 
 # ---------------------------------------------------------------- end of PID baselines
+
+
+# ---------------------------------------------------------------- friction compensation (issue 7)
+
+def _inner_loop(args, cfg) -> str:
+    """``--inner``, defaulting to ``digital`` when ``[compensation]`` is configured (the
+    compensation lives in the generated digital inner loop; the continuous one is the
+    thesis's, uncompensated), else to ``continuous``."""
+    if not cfg.compensation.enabled:
+        return args.inner or "continuous"
+    if args.inner == "continuous":
+        raise SymdesignError("--inner continuous simulates the thesis's uncompensated continuous "
+                             "inner loop, but [compensation] is configured; the compensation runs "
+                             "in the generated digital inner loop: use --inner digital (the default "
+                             "with compensation)")
+    return "digital"
+
+# ---------------------------------------------------------------- end of friction compensation
 
 
 # ---------------------------------------------------------------- effort-limited deadbeat (issue 7)
@@ -317,9 +336,9 @@ def _cmd_regenerate(args) -> int:
     return EXIT_OK
 
 
-def _scenario(args):
+def _scenario(args, cfg):
     from .simulator import Scenario
-    return Scenario(disturbance=args.disturbance, duration=args.duration, inner=args.inner)
+    return Scenario(disturbance=args.disturbance, duration=args.duration, inner=_inner_loop(args, cfg))
 
 
 def _metrics_table(rows: dict[str, dict[str, Any]]) -> str:
@@ -340,8 +359,8 @@ def _cmd_simulate(args) -> int:
     from .metrics import metrics
     from .runtime import generated_controller
     from .simulator import simulate
-    sc = _scenario(args)
     cfg = load_config(args.config, args.overrides)
+    sc = _scenario(args, cfg)
     if args.controller == "generated":
         tr = simulate(cfg, generated_controller(cfg), sc)
     else:
@@ -395,8 +414,8 @@ def _cmd_compare(args) -> int:
     from .metrics import metrics
     from .runtime import generated_controller
     from .simulator import simulate
-    sc = _scenario(args)
     base = load_config(args.config, args.overrides)
+    sc = _scenario(args, base)
     trajs, rows = {}, {}
     for case in CASES:
         cfg = case_config(base, case)

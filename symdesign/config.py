@@ -38,6 +38,7 @@ __all__ = [
     "VALID_KEYS",
     "PLANT_MODELS",
     "PLANT_MODEL_KEYS",
+    "Compensation",
 ]
 
 LOOPS = ("velocity", "position")
@@ -171,6 +172,7 @@ class Config:
     design: DesignOptions
     reference: Reference = field(default_factory=Reference)
     limits: Limits = field(default_factory=Limits)
+    compensation: Compensation = field(default_factory=lambda: Compensation())
 
     def structure(self) -> Structure:
         """The structural choices that key the symbolic derivation."""
@@ -208,8 +210,12 @@ class Config:
             # The default true plant is left out, so specs and manifests of existing
             # designs stay byte-identical.
             del plant["model"]
-        return {"plant": plant, "design": clean(self.design),
-                "reference": clean(self.reference), "limits": clean(self.limits)}
+        out = {"plant": plant, "design": clean(self.design),
+               "reference": clean(self.reference), "limits": clean(self.limits)}
+        if self.compensation.enabled:
+            # Left out when off, so specs of uncompensated designs stay byte-identical.
+            out["compensation"] = clean(self.compensation)
+        return out
 
     def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
         """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed."""
@@ -298,7 +304,9 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
     design = _design(raw["design"])
     reference = _reference(raw["reference"])
     limits = _limits(raw["limits"])
-    return Config(plant=plant, design=design, reference=reference, limits=limits)
+    compensation = _compensation(raw["compensation"], design)
+    return Config(plant=plant, design=design, reference=reference, limits=limits,
+                  compensation=compensation)
 
 
 def _number(table: str, key: str, value: Any) -> float:
@@ -470,3 +478,106 @@ def _reference(values: dict[str, Any]) -> Reference:
         raise ConfigError(f"reference.round_digits = {digits!r} must be an integer >= 1 "
                           "(significant digits), or left out for the exact internal model")
     return Reference(kind=kind, amplitude=amplitude, omega=omega, round_digits=digits)
+
+
+# ---------------------------------------------------------------- friction compensation (issue 7)
+#: ``[compensation] feedforward``: no feedforward, from the inner loop's velocity demand, or
+#: from the measured velocity (zero inside a deadzone).
+FEEDFORWARDS = ("none", "reference", "measured")
+#: ``[compensation] shape`` of the feedforward: ``sgn(x)`` or ``tanh(lam x)`` (the design's lam).
+FF_SHAPES = ("sgn", "tanh")
+#: ``[compensation] estimator``: none, a disturbance observer, or an adaptive Coulomb estimate.
+ESTIMATORS = ("none", "observer", "adaptive")
+#: Defaults of the estimators' tuning (README, "Friction compensation").
+OBSERVER_BANDWIDTH_DEFAULT = 2000.0
+ADAPTATION_GAIN_DEFAULT = 50.0
+
+
+@dataclass(frozen=True)
+class Compensation:
+    """Friction compensation added to the generated inner loop (README, "Friction compensation").
+
+    ``feedforward`` adds ``Fc_hat shape(x)`` to the motor force, with ``x`` the inner
+    loop's velocity demand ``rv`` (``"reference"``) or the measured ``v``
+    (``"measured"``, zero while ``|v| < deadzone``).  ``estimator = "observer"`` adds the
+    estimate ``d_hat`` of a disturbance observer of bandwidth ``observer_bandwidth``
+    (rad/s); ``"adaptive"`` adapts ``Fc_hat`` from the design's ``Fc`` with the gain
+    ``adaptation_gain``.  All off by default: the design and its generated files are
+    then exactly those without compensation.
+
+    Examples
+    --------
+    >>> Compensation().enabled, Compensation(estimator="observer").enabled
+    (False, True)
+    """
+
+    feedforward: str = "none"
+    shape: str = "sgn"
+    deadzone: float | None = None
+    estimator: str = "none"
+    observer_bandwidth: float | None = None
+    adaptation_gain: float | None = None
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any compensation is added to the inner loop."""
+        return self.feedforward != "none" or self.estimator != "none"
+
+
+_TABLES["compensation"] = Compensation
+VALID_KEYS["compensation"] = tuple(Compensation.__dataclass_fields__)
+
+
+def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation:
+    """The ``[compensation]`` table, checked against the design it compensates."""
+    ff = _choice("compensation", "feedforward", values.get("feedforward", "none"), FEEDFORWARDS)
+    est = _choice("compensation", "estimator", values.get("estimator", "none"), ESTIMATORS)
+    out: dict[str, Any] = {"feedforward": ff, "estimator": est}
+
+    def unused(key: str, needs: str) -> None:
+        if key in values:
+            raise ConfigError(f"compensation.{key} is only used with {needs}; leave it out or "
+                              f"set {needs}")
+
+    if ff == "none":
+        unused("shape", "compensation.feedforward = 'reference' or 'measured'")
+    else:
+        out["shape"] = _choice("compensation", "shape", values.get("shape", "sgn"), FF_SHAPES)
+        if out["shape"] == "tanh" and design.lam <= 0:
+            raise ParameterError(f"compensation.shape = 'tanh' uses design.lam = {design.lam!r}, "
+                                 "which must be > 0")
+    if ff == "measured":
+        if "deadzone" not in values:
+            raise ConfigError("compensation.deadzone is missing; feedforward = 'measured' needs "
+                              "the velocity below which no friction is compensated (>= 0)")
+        dz = _number("compensation", "deadzone", values["deadzone"])
+        if dz < 0:
+            raise ParameterError(f"compensation.deadzone = {values['deadzone']!r} is negative; give "
+                                 "a velocity >= 0")
+        out["deadzone"] = dz
+    else:
+        unused("deadzone", "compensation.feedforward = 'measured'")
+    nyquist = math.pi / design.inner_period
+    if est == "observer":
+        bw = _number("compensation", "observer_bandwidth",
+                     values.get("observer_bandwidth", OBSERVER_BANDWIDTH_DEFAULT))
+        if not 0 < bw <= nyquist:
+            raise ParameterError(
+                f"compensation.observer_bandwidth = {bw!r} must lie in (0, pi/Ti] = (0, {nyquist:.6g}] "
+                f"rad/s (Ti = {design.inner_period!r} s, the inner sample time)")
+        out["observer_bandwidth"] = bw
+    else:
+        unused("observer_bandwidth", "compensation.estimator = 'observer'")
+    if est == "adaptive":
+        if ff == "none":
+            raise ConfigError("compensation.estimator = 'adaptive' adapts the feedforward's Coulomb "
+                              "estimate, but compensation.feedforward = 'none'; set it to "
+                              "'reference' or 'measured'")
+        out["adaptation_gain"] = _positive(
+            "compensation", "adaptation_gain", values.get("adaptation_gain", ADAPTATION_GAIN_DEFAULT),
+            " (the adaptive estimate's rate, 1/s)")
+    else:
+        unused("adaptation_gain", "compensation.estimator = 'adaptive'")
+    return Compensation(**out)
+
+# ---------------------------------------------------------------- end of friction compensation

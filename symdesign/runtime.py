@@ -14,6 +14,7 @@ Examples
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import sys
 from pathlib import Path
@@ -42,14 +43,16 @@ def load_module(path: str | Path, *, name: str | None = None) -> ModuleType:
 def generated_controller(cfg: Config, *, name: str = "controller", design: Any = None) -> Any:
     """A fresh ``Controller`` instance of the code generated for ``cfg``."""
     from codegen.render import render_files, write_atomic
-    from codegen.spec import controller_spec, spec_hash
+    from codegen.spec import controller_spec
 
     from .evaluate import design as evaluate
     spec = controller_spec(design if design is not None else evaluate(cfg), name=name)
-    key = spec_hash(spec)[:16]
+    text = render_files(spec, languages=("python",))[f"{name}.py"]
+    # Keyed by the rendered text, not only the spec: a changed template is a new file.
+    key = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = cache_dir() / "controllers"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}_{key}.py"
     if not path.is_file():
-        write_atomic(path, render_files(spec, languages=("python",))[f"{name}.py"])
+        write_atomic(path, text)
     return load_module(path, name=f"symdesign_generated_{name}_{key}").Controller()
