@@ -98,7 +98,8 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         "inner": inner_terms(spec, lang),
         "outer_shift_py": _shifts(spec, py_shift),
         "outer_shift_c": _shifts(spec, c_shift),
-        "unused_outer": len(_state_fields(spec)) == 1,
+        # Pole placement keeps no outer history (only w and the compensation's states).
+        "unused_outer": len(_state_fields(spec)) == 1 + len(compensation_fields(spec)),
         "config_lines": config_lines,
         "spec_hash": spec_hash(spec),
         **_compensation_context(spec, lang),

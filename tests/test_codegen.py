@@ -83,7 +83,30 @@ def _cases() -> list[dict]:
         {"name": "vel_pp_ti2ms_lim", "config": "velocity_settling.toml", "where": "tmp",
          "set": ["design.controller=pole_placement", "design.inner_sample_time=0.002"] + LIMITS},
     ]
+    cases += [{"name": name, "config": config, "where": "tmp", "set": sets}
+              for name, config, sets in COMPENSATED]
     return cases
+
+
+#: Friction compensation (issue 7) in the generated inner loop: every option, with and
+#: without limits, in both loops; the tests below drive them like every other controller.
+COMPENSATED = [
+    ("vel_ff_ref", "velocity_settling.toml", ["compensation.feedforward=reference"]),
+    ("vel_ff_meas_tanh_lim", "velocity_settling.toml",
+     ["compensation.feedforward=measured", "compensation.deadzone=0.01", "compensation.shape=tanh"]
+     + LIMITS),
+    ("vel_obs_lim", "velocity_settling.toml", ["compensation.estimator=observer"] + LIMITS),
+    ("vel_adapt_meas_lim", "velocity_settling.toml",
+     ["compensation.feedforward=measured", "compensation.deadzone=0.05",
+      "compensation.estimator=adaptive", "compensation.adaptation_gain=200"] + LIMITS),
+    ("pos_adapt", "position_settling.toml",
+     ["compensation.feedforward=reference", "compensation.estimator=adaptive"]),
+    ("pos_obs_ff_tanh", "position_settling.toml",
+     ["reference.kind=sine", "compensation.feedforward=reference", "compensation.shape=tanh",
+      "compensation.estimator=observer", "compensation.observer_bandwidth=500"]),
+    ("pos_pp_obs_lim", "position_settling.toml",
+     ["design.controller=pole_placement", "compensation.estimator=observer"] + LIMITS),
+]
 
 
 CASES = {c["name"]: c for c in _cases()}
@@ -375,7 +398,7 @@ def _compile(folder: Path, name: str, build: Path) -> Path:
     if key not in _LIBS:
         lib = build / f"lib{name}_{abs(hash(str(folder))) % 10**8}.so"
         _gcc(GCC_FLAGS + ["-shared", "-fPIC", "-I", str(folder), "-o", str(lib),
-                          str(folder / f"{name}.c")], cwd=build)
+                          str(folder / f"{name}.c"), "-lm"], cwd=build)
         _LIBS[key] = lib
     return _LIBS[key]
 
@@ -473,7 +496,7 @@ def test_all_c_controllers_link_into_one_program(tmp_path, variant_dir):
     (tmp_path / "main.c").write_text("\n".join(main_c))
     incs = [arg for d in sorted({d for d, _ in units}) for arg in ("-I", str(d))]
     srcs = [str(d / f"{n}.c") for d, n in units]
-    _gcc(GCC_FLAGS + ["-O2"] + incs + ["-o", "prog", "main.c", *srcs], cwd=tmp_path)
+    _gcc(GCC_FLAGS + ["-O2"] + incs + ["-o", "prog", "main.c", *srcs, "-lm"], cwd=tmp_path)
     out = subprocess.run([str(tmp_path / "prog")], capture_output=True, text=True, check=True)
     sizes = dict(line.split() for line in out.stdout.splitlines())
     for d, n in units:
