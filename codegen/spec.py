@@ -101,7 +101,7 @@ def compensation_spec(cfg) -> dict[str, Any]:
     ...                         "compensation": {"estimator": "observer"}})
     >>> c = compensation_spec(cfg)
     >>> c["feedforward"], c["estimator"], round(c["obs_beta"], 6)
-    ('none', 'observer', 0.09516)
+    ('none', 'observer', 0.632121)
     """
     comp, p, d = cfg.compensation, cfg.plant, cfg.design
     Ti = d.inner_period

@@ -13,6 +13,8 @@
 ``symdesign simulate CONFIG.toml [--disturbance none|step|sine] [--duration S]``
 ``[--inner continuous|digital] [--json] [--trace FILE.csv] [--plot FILE.png]``
     Simulate the generated controller on the true plant (exact stick-slip); metrics.
+    With ``[compensation]`` configured, ``--inner`` defaults to ``digital`` (the compensation
+    lives in the generated digital inner loop) and ``--inner continuous`` is an error.
 ``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json] [--baselines]``
     The four cases of DESIGN.md section 7 in one figure and one metrics table
     (``--baselines``: and the PID baselines; ``simulate --controller pid|pid_ff`` runs one).

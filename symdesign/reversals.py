@@ -139,24 +139,41 @@ def _factor_label(f: float) -> str:
     return "true Fc = design's" if f == 1.0 else f"true Fc {100 * (f - 1):+.0f} %"
 
 
+def _measure(loop: str, design: str, f: float, root: str, duration: float) -> ReversalRun:
+    from .metrics import reversal_error
+    tr = simulate_design(loop, design, f, root=root, duration=duration)
+    nominal = design_config(loop, design, root=root).plant.Fc
+    return ReversalRun(loop=loop, design=design, fc_factor=f, true_Fc=nominal * f,
+                       reversal_error=float(reversal_error(tr)))
+
+
 def reversal_study(*, loops: Iterable[str] = LOOPS, designs: Iterable[str] | None = None,
                    fc_factors: Iterable[float] = FC_FACTORS, root: str | Path = ".",
-                   duration: float = DURATION,
+                   duration: float = DURATION, workers: int = 1,
                    progress: Callable[[ReversalRun], None] | None = None) -> ReversalStudy:
     """Measure ``reversal_error`` for every loop, design and true ``Fc``.
 
-    ``progress`` is called after each run.
+    ``workers > 1`` runs the simulations in that many processes (the result is the same,
+    in the same order).  ``progress`` is called after each run.
     """
-    from .metrics import reversal_error
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers = {workers!r} must be a positive integer")
+    jobs = [(loop, design, f, str(root), duration) for loop in loops
+            for design in (DESIGNS if designs is None else designs) for f in fc_factors]
     study = ReversalStudy()
-    for loop in loops:
-        for design in (DESIGNS if designs is None else designs):
-            for f in fc_factors:
-                tr = simulate_design(loop, design, f, root=root, duration=duration)
-                nominal = design_config(loop, design, root=root).plant.Fc
-                run = ReversalRun(loop=loop, design=design, fc_factor=f, true_Fc=nominal * f,
-                                  reversal_error=float(reversal_error(tr)))
-                study.runs.append(run)
-                if progress is not None:
-                    progress(run)
+    if workers == 1:
+        results = (_measure(*job) for job in jobs)
+        pool = None
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+        pool = ProcessPoolExecutor(max_workers=workers)
+        results = pool.map(_measure, *zip(*jobs))
+    try:
+        for run in results:
+            study.runs.append(run)
+            if progress is not None:
+                progress(run)
+    finally:
+        if pool is not None:
+            pool.shutdown()
     return study

@@ -142,7 +142,7 @@ def test_feedforward_with_the_right_fc_lowers_the_reversal_error(velocity_runs):
 
 
 def test_observer_keeps_the_reversal_error_when_fc_is_20_percent_off(velocity_runs):
-    # Measured: 0.0564 nominal, 0.0492 at -20 %, 0.0624 at +20 % (+11 %); without it,
+    # Measured: 0.0564 nominal, 0.0492 at -20 % (-13 %), 0.0624 at +20 % (+11 %); without it,
     # case 3 has 0.224 and 0.249.
     nominal = velocity_runs["case 3 + observer", 1.0]
     for f in (0.8, 1.2):
