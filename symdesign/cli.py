@@ -170,6 +170,7 @@ def _inner_loop(args, cfg) -> str:
                              "with compensation)")
     return "digital"
 
+
 # ---------------------------------------------------------------- end of friction compensation
 
 
@@ -536,7 +537,7 @@ def _cmd_sweep(args) -> int:
     from .sweep_summary import format_summary, plot_sweep, summarize
     cfg = load_config(args.config, args.overrides)
     spec = SweepSpec(cfg, tuple(parse_vary(t, cfg) for t in args.vary), samples=args.samples,
-                     seed=args.seed, scenario=_scenario(args), settling_spec=args.settling_spec,
+                     seed=args.seed, scenario=_scenario(args, cfg), settling_spec=args.settling_spec,
                      overshoot_spec=args.overshoot_spec)
     if args.worst < 0:
         raise SymdesignError(f"--worst {args.worst!r} must be >= 0")
