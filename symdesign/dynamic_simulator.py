@@ -55,7 +55,6 @@ from .simulator import (
     _MAX_EVENTS_PER_SECOND,
     ONE,
     S1,
-    S2,
     SINE_DISTURBANCE,
     STEP_DISTURBANCE,
     C,
@@ -66,6 +65,8 @@ from .simulator import (
     U,
     V,
     _mode_matrices,
+    _start,
+    _timing,
     reference_function,
 )
 from .trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
@@ -189,24 +190,14 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         gains = Gains.of(controller)
     plant = _Plant(cfg, scenario, gains)
     hybrid = plant.model == "stribeck"
-    T = cfg.design.sample_time
-    ratio = cfg.design.inner_ratio
-    per_inner = max(1, math.ceil(scenario.resolution / ratio))
-    h = T / (ratio * per_inner)
+    T, ratio, per_inner, h, n_samples = _timing(cfg, scenario)
     # The controller's output is held over T (continuous inner loop) or Ti (digital).
     holds = ratio if scenario.inner == "digital" else 1
     per_hold = ratio * per_inner // holds
     r_of = reference_function(cfg)
     position = cfg.design.loop == "position"
     y_index = Q if position else V
-    n_samples = int(math.floor(scenario.duration / T + 1e-9))
-
-    z = np.zeros(_N)
-    z[S2], z[ONE] = 1.0, 1.0                   # sin(0) = 0, cos(0) = 1
-    controller.reset()
-    rec: dict[str, list[float]] = {k: [] for k in ("t", "q", "v", "c", "u", "d", "fr", "mode")}
-    smp: dict[str, list[float]] = {k: [] for k in ("t", "r", "y", "c", "u", "q", "v")}
-    events: list[tuple[float, int, int]] = []
+    z, rec, smp, events = _start(controller, _N)
 
     def disturbance(zz) -> float:
         if scenario.disturbance == "step":

@@ -163,6 +163,27 @@ def _mode_matrices(cfg: Config, scenario: Scenario, gains: Gains | None) -> dict
     return out
 
 
+def _timing(cfg: Config, scenario: Scenario) -> tuple[float, int, int, float, int]:
+    """``T``, the inner ratio, dense points per inner step, the dense step ``h`` and the
+    number of samples of a run (shared with :mod:`symdesign.dynamic_simulator`)."""
+    T = cfg.design.sample_time
+    ratio = cfg.design.inner_ratio
+    per_inner = max(1, math.ceil(scenario.resolution / ratio))
+    return T, ratio, per_inner, T / (ratio * per_inner), int(math.floor(scenario.duration / T + 1e-9))
+
+
+def _start(controller: Controller, size: int = _N):
+    """The augmented state (``size`` entries) at ``t = 0``, after resetting ``controller``,
+    and empty dense, sample and event records (shared with :mod:`symdesign.dynamic_simulator`)."""
+    z = np.zeros(size)
+    z[S2], z[ONE] = 1.0, 1.0                   # sin(0) = 0, cos(0) = 1
+    controller.reset()
+    rec: dict[str, list[float]] = {k: [] for k in ("t", "q", "v", "c", "u", "d", "fr", "mode")}
+    smp: dict[str, list[float]] = {k: [] for k in ("t", "r", "y", "c", "u", "q", "v")}
+    events: list[tuple[float, int, int]] = []
+    return z, rec, smp, events
+
+
 def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(), *,
              gains: Gains | None = None) -> Trajectory:
     """Simulate ``controller`` on the true plant of ``cfg`` for ``scenario``.
@@ -194,10 +215,7 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
     if cfg.plant.model != "coulomb":           # Stribeck, Dahl, LuGre: nonlinear ODE path
         from .dynamic_simulator import simulate_dynamic
         return simulate_dynamic(cfg, controller, scenario, gains=gains)
-    T = cfg.design.sample_time
-    ratio = cfg.design.inner_ratio
-    per_inner = max(1, math.ceil(scenario.resolution / ratio))
-    h = T / (ratio * per_inner)
+    T, ratio, per_inner, h, n_samples = _timing(cfg, scenario)
     mats = _mode_matrices(cfg, scenario, gains)
     force = mats.pop("force")
     Fc = cfg.plant.Fc
@@ -206,14 +224,7 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
     r_of = reference_function(cfg)
     position = cfg.design.loop == "position"
     y_index = Q if position else V
-    n_samples = int(math.floor(scenario.duration / T + 1e-9))
-
-    z = np.zeros(_N)
-    z[S2], z[ONE] = 1.0, 1.0                   # sin(0) = 0, cos(0) = 1
-    controller.reset()
-    rec: dict[str, list[float]] = {k: [] for k in ("t", "q", "v", "c", "u", "d", "fr", "mode")}
-    smp: dict[str, list[float]] = {k: [] for k in ("t", "r", "y", "c", "u", "q", "v")}
-    events: list[tuple[float, int, int]] = []
+    z, rec, smp, events = _start(controller)
 
     def applied(zz):
         return float(force @ zz)
