@@ -67,6 +67,7 @@ from .simulator import (
     _mode_matrices,
     _start,
     _timing,
+    _trajectory,
     reference_function,
 )
 from .trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
@@ -341,16 +342,4 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
             if hybrid and mode == STICK:
                 z[V] = 0.0
 
-    tt = np.array(rec["t"])
-    rr = np.array([r_of(x) for x in tt])
-    qq, vv = np.array(rec["q"]), np.array(rec["v"])
-    return Trajectory(
-        loop=cfg.design.loop, T=T, t=tt, r=rr, y=qq if position else vv,
-        c=np.array(rec["c"]), u=np.array(rec["u"]), q=qq, v=vv, d=np.array(rec["d"]),
-        friction=np.array(rec["fr"]), mode=np.array(rec["mode"], dtype=int),
-        tk=np.array(smp["t"]), rk=np.array(smp["r"]), yk=np.array(smp["y"]),
-        ck=np.array(smp["c"]), uk=np.array(smp["u"]), qk=np.array(smp["q"]),
-        vk=np.array(smp["v"]), events=events,
-        info={"inner": scenario.inner, "disturbance": scenario.disturbance,
-              "dense_step": h, "duration": n_samples * T, "plant": cfg.plant.model},
-    )
+    return _trajectory(cfg, scenario, rec, smp, events, r_of, h, n_samples, plant=cfg.plant.model)

@@ -364,16 +364,24 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
                 if not (i == ratio - 1 and j == per_inner - 1):
                     record(t_end, z, mode)
 
+    return _trajectory(cfg, scenario, rec, smp, events, r_of, h, n_samples)
+
+
+def _trajectory(cfg: Config, scenario: Scenario, rec, smp, events, r_of, h: float, n_samples: int,
+                **info: Any) -> Trajectory:
+    """The :class:`Trajectory` of the records a run filled (shared with
+    :mod:`symdesign.dynamic_simulator`, which adds its ``info``)."""
+    T = cfg.design.sample_time
     tt = np.array(rec["t"])
     rr = np.array([r_of(x) for x in tt])
     qq, vv = np.array(rec["q"]), np.array(rec["v"])
     return Trajectory(
-        loop=cfg.design.loop, T=T, t=tt, r=rr, y=qq if position else vv,
+        loop=cfg.design.loop, T=T, t=tt, r=rr, y=qq if cfg.design.loop == "position" else vv,
         c=np.array(rec["c"]), u=np.array(rec["u"]), q=qq, v=vv, d=np.array(rec["d"]),
         friction=np.array(rec["fr"]), mode=np.array(rec["mode"], dtype=int),
         tk=np.array(smp["t"]), rk=np.array(smp["r"]), yk=np.array(smp["y"]),
         ck=np.array(smp["c"]), uk=np.array(smp["u"]), qk=np.array(smp["q"]),
         vk=np.array(smp["v"]), events=events,
         info={"inner": scenario.inner, "disturbance": scenario.disturbance,
-              "dense_step": h, "duration": n_samples * T},
+              "dense_step": h, "duration": n_samples * T, **info},
     )
