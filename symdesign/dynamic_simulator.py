@@ -64,6 +64,7 @@ from .simulator import (
     SimulationError,
     U,
     V,
+    _finite,
     _mode_matrices,
     _start,
     _timing,
@@ -220,12 +221,6 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         rec["fr"].append(plant.friction(zz, mode))
         rec["mode"].append(mode)
 
-    def check(value, what, k):
-        if not math.isfinite(value):
-            raise SimulationError(f"the controller's {what} returned {value!r} at sample k={k} "
-                                  f"(t={k * T:.6g} s); the simulation stopped there")
-        return value
-
     def mode_at_rest(zz) -> int:
         F = plant.applied(zz)
         if abs(F) <= plant.Fs:
@@ -299,13 +294,13 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         t = k * T
         r = r_of(t)
         y = float(z[y_index])
-        c = check(float(controller.outer_step(r, y)), "outer_step", k)
+        c = _finite(float(controller.outer_step(r, y)), "outer_step", k, T)
         z[C] = c
         for i in range(holds):
             t_hold = t + i * per_hold * h
             if scenario.inner == "digital":
-                z[U] = check(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
-                             "inner_step", k)
+                z[U] = _finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
+                               "inner_step", k, T)
             if hybrid and mode == STICK:          # a jump of the applied force may break it loose
                 new = mode_at_rest(z)
                 if new != mode:

@@ -172,6 +172,15 @@ def _timing(cfg: Config, scenario: Scenario) -> tuple[float, int, int, float, in
     return T, ratio, per_inner, T / (ratio * per_inner), int(math.floor(scenario.duration / T + 1e-9))
 
 
+def _finite(value: float, what: str, k: int, T: float) -> float:
+    """``value``, or :class:`SimulationError` naming the controller call and sample when it
+    is not finite."""
+    if not math.isfinite(value):
+        raise SimulationError(f"the controller's {what} returned {value!r} at sample k={k} "
+                              f"(t={k * T:.6g} s); the simulation stopped there")
+    return value
+
+
 def _start(controller: Controller, size: int = _N):
     """The augmented state (``size`` entries) at ``t = 0``, after resetting ``controller``,
     and empty dense, sample and event records (shared with :mod:`symdesign.dynamic_simulator`)."""
@@ -260,12 +269,6 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
         rec["fr"].append(F if mode == STICK else mode * Fc + cfg.plant.Fv * float(zz[V]))
         rec["mode"].append(mode)
 
-    def check(value, what, k):
-        if not math.isfinite(value):
-            raise SimulationError(f"the controller's {what} returned {value!r} at sample k={k} "
-                                  f"(t={k * T:.6g} s); the simulation stopped there")
-        return value
-
     scan_maps = {m: scipy.linalg.expm(M * h / _SCAN) for m, M in mats.items()}
 
     def violated(zz, mode) -> bool:
@@ -341,12 +344,12 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
         t = k * T
         r = r_of(t)
         y = float(z[y_index])
-        c = check(float(controller.outer_step(r, y)), "outer_step", k)
+        c = _finite(float(controller.outer_step(r, y)), "outer_step", k, T)
         z[C] = c
         for i in range(ratio):
             if scenario.inner == "digital":
-                z[U] = check(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
-                             "inner_step", k)
+                z[U] = _finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
+                               "inner_step", k, T)
             if mode == STICK:                  # a jump of the applied force may break it loose
                 new = mode_at_rest(z)
                 if new != mode:
