@@ -8,16 +8,17 @@ Run from the repository root::
 
 What is measured (see benchmarks/README.md):
 
-1. *batch design* -- ``symdesign.batch.batch_design(cfg, {"J": ..., "Fc": ..., "Fv": ...})``
+1. *batch design* -- ``symdesign.designs.batch.batch_design(cfg, {"J": ..., "Fc": ..., "Fv": ...})``
    for ``N`` parameter sets (uniform within +-20 % of the example's plant, seeded), the
    median over ``R`` repetitions, one warm-up excluded.  Every quantity of ``design
    --json`` except ``achieved``; ``BatchDesign.achieved()`` (the step-response
    metrics) is timed apart.
-2. *python-control loop* -- ``symdesign.twin.numeric_design(cfg)`` (``control.acker``,
+2. *python-control loop* -- ``symdesign.twin.design.numeric_design(cfg)`` (``control.acker``,
    ``ss2tf``, ``sample_system``, numpy Sylvester solves) for the first ``M`` of those
    parameter sets, one after the other: the numeric tool designing one at a time.
    For context, the single cached ``symdesign.design(cfg)`` in the same loop.
-3. *sweep* -- ``symdesign.sweep.run_sweep`` of ``S`` samples (median of 3 interleaved runs) (``J``, ``Fc`` within
+3. *sweep* -- ``symdesign.sweep.run.run_sweep`` of ``S`` samples (median of 3 interleaved runs)
+   (``J``, ``Fc`` within
    +-20 %/+-50 %) of the velocity example, ``D`` s each: in this process (1 worker),
    in a process pool of 1 and of 2 workers, and on a ``dask.distributed`` ``LocalCluster``
    of 2 worker processes (started and warmed up before timing, and timed after the local
@@ -75,8 +76,8 @@ def bench_design(loop: str, n: int, m: int, repeat: int) -> dict:
     import numpy as np
 
     from symdesign import design, load_config
-    from symdesign.batch import batch_design
-    from symdesign.twin import numeric_design
+    from symdesign.designs.batch import batch_design
+    from symdesign.twin.design import numeric_design
     cfg = load_config(LOOPS[loop])
     params = parameter_sets(cfg, n)
     t = time.perf_counter
@@ -107,8 +108,8 @@ def bench_design(loop: str, n: int, m: int, repeat: int) -> dict:
 
 def bench_sweep(samples: int, duration: float, repeat: int) -> dict:
     from symdesign import load_config
-    from symdesign.simulator import Scenario
-    from symdesign.sweep import SweepSpec, parse_vary, run_sweep
+    from symdesign.sim.exact import Scenario
+    from symdesign.sweep.run import SweepSpec, parse_vary, run_sweep
     cfg = load_config(LOOPS["velocity"])
     spec = SweepSpec(cfg, (parse_vary("J=±20%", cfg), parse_vary("Fc=±50%", cfg)), samples=samples,
                      seed=0, scenario=Scenario(duration=duration))
@@ -124,7 +125,7 @@ def bench_sweep(samples: int, duration: float, repeat: int) -> dict:
         walls.setdefault(label, []).append(time.perf_counter() - t0)
         rows[label] = res.rows
 
-    from symdesign import sweep as sw
+    from symdesign.sweep import run as sw
     for _ in range(repeat):                     # interleaved, so load changes hit every row alike
         timed("in-process, 1 worker", lambda: run_sweep(spec, workers=1, progress=False))
         # One pool process: run_sweep runs workers=1 in-process, so call the pool directly.

@@ -20,7 +20,7 @@ What is measured, in one run (see benchmarks/README.md for every row):
      on ``y``; and a single call, ``N2/Dc`` on ``y`` alone, as a lower bound).
 
    Ratios are against the two-call ``lfilter`` per sample.
-2. *Regeneration* -- ``codegen.generate.generate()`` after a parameter change with
+2. *Regeneration* -- ``symdesign.codegen.generate.generate()`` after a parameter change with
    the closed forms in memory (this process), in a fresh process with the disk cache
    warm (plus the whole ``symdesign generate`` command), and a cold derivation: a
    fresh process with an empty ``SYMDESIGN_CACHE_DIR``.
@@ -132,8 +132,10 @@ int main(int argc, char **argv)
 def _worker(config: str, overrides: list[str], out: str) -> None:
     """One fresh process: import, then time ``generate()`` (prints one JSON line)."""
     t0 = time.perf_counter()
-    import codegen.generate as cg
-    from symdesign import derivation, load_config
+    import symdesign.codegen.generate as cg
+
+    from symdesign import load_config
+    from symdesign.symbolic import derivation
     imported = time.perf_counter() - t0
     cfg = load_config(config, overrides)
     before = derivation.DERIVATIONS_RUN["count"]
@@ -266,8 +268,8 @@ def bench_controller(label: str, folder: Path, name: str, cfg, n: int, repeat: i
     rows["Python inner_step"] = _stats(_per_call(py_inner, n, repeat))
 
     # --- the twin law (pure Python reference, for context)
-    from symdesign.twin import numeric_design
-    from symdesign.twin_law import twin_law
+    from symdesign.twin.design import numeric_design
+    from symdesign.twin.law import twin_law
     tw = twin_law(cfg, numeric_design(cfg.with_gains(Pv=d.Pv, Pp=d.Pp)))
 
     def tw_outer():
@@ -371,8 +373,10 @@ def bench_controller(label: str, folder: Path, name: str, cfg, n: int, repeat: i
 
 # ===================================================================== regeneration
 def bench_regeneration(repeat: int, cold_repeat: int, env: dict) -> dict:
-    import codegen.generate as cg
-    from symdesign import derivation, load_config
+    import symdesign.codegen.generate as cg
+
+    from symdesign import load_config
+    from symdesign.symbolic import derivation
     out: dict[str, dict] = {}
     for loop, config in REGEN:
         path = EXAMPLES / config
@@ -539,7 +543,8 @@ def main(argv: list[str] | None = None) -> int:
         for var in BLAS_VARS:
             env[var] = os.environ[var] = str(args.blas_threads)
 
-    import codegen.generate as cg
+    import symdesign.codegen.generate as cg
+
     from symdesign import load_config
     results = {"date": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
                "machine": machine_info(), "load_before": _loadavg(), "controllers": []}

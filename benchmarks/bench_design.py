@@ -9,7 +9,7 @@ What is measured (see benchmarks/README.md for the meaning of every row):
 
 1. *cold derive()* -- in a fresh Python process, with ``SYMDESIGN_CACHE_DIR`` pointed at
    a new, empty temporary folder and the in-memory cache cleared, the wall time of
-   ``symdesign.derivation.derive(structure)`` (this runs SymPy and writes the disk
+   ``symdesign.symbolic.derivation.derive(structure)`` (this runs SymPy and writes the disk
    cache).  The import time of the process is reported separately.
 2. *cached design()* -- in this process, with the derivation in memory: ``design(cfg)``
    for a new parameter set each repetition (``J`` perturbed, explicit ``Pv``/``Pp``
@@ -18,7 +18,7 @@ What is measured (see benchmarks/README.md for the meaning of every row):
 3. *disk hit* -- in a fresh Python process, memory cache empty and disk cache warm:
    ``derive()`` from disk, then one ``design(cfg)`` (which also compiles the printed
    evaluator).
-4. *twin* -- ``symdesign.twin.numeric_design(cfg)`` for the same parameter sets.
+4. *twin* -- ``symdesign.twin.design.numeric_design(cfg)`` for the same parameter sets.
 
 All times are ``time.perf_counter`` wall times; medians over repetitions, a warm-up
 run excluded.  BLAS thread pools are pinned to one thread by default (``--blas-threads``)
@@ -67,7 +67,7 @@ def _worker(mode: str, config_path: str | None) -> None:
         # Incremental import times, in this order (a later entry excludes what an
         # earlier one already imported).
         imports: dict[str, float] = {}
-        for name in ("numpy", "sympy", "scipy.signal", "symdesign", "symdesign.twin"):
+        for name in ("numpy", "sympy", "scipy.signal", "symdesign", "symdesign.twin.design"):
             t0 = t()
             __import__(name)
             imports[name] = t() - t0
@@ -79,8 +79,8 @@ def _worker(mode: str, config_path: str | None) -> None:
 
     import symdesign  # noqa: F401  (what a user of the API imports)
     from symdesign import config as sconfig
-    from symdesign import derivation as sderivation
-    sdesign = importlib.import_module("symdesign.evaluate")
+    from symdesign.symbolic import derivation as sderivation
+    sdesign = importlib.import_module("symdesign.designs.evaluate")
     import_time = t() - t0
     loaded = [m for m in ("sympy", "scipy.signal", "control") if m in sys.modules]
 
@@ -210,9 +210,10 @@ def measure_warm(loop: str, repeat: int, cache: Path) -> dict:
     """Cached design, raw evaluator and numeric twin, interleaved, new J each repetition."""
     import importlib
     os.environ["SYMDESIGN_CACHE_DIR"] = str(cache)
-    from symdesign import derivation as sderivation
-    from symdesign import tuning, twin
-    sdesign = importlib.import_module("symdesign.evaluate")
+    from symdesign.designs import tuning
+    from symdesign.symbolic import derivation as sderivation
+    from symdesign.twin import design as twin
+    sdesign = importlib.import_module("symdesign.designs.evaluate")
     base, cfgs = perturbed_configs(loop, repeat)
     der = sderivation.derive(base.structure())
     # Warm-up (excluded): compiles the printed evaluator, fills lazy imports.
@@ -359,13 +360,13 @@ def print_report(info: dict, summary: dict, warm: dict, fresh: dict, imports: li
               f"Dr, N1, Q1, N2, Dc: {warm[loop]['max_rel_diff_design_vs_twin']:.2g}")
     loaded = sorted({m for loop in LOOPS for x in fresh[loop]["cold"] for m in x["loaded"]})
     print()
-    print(f"'import symdesign' loads: {', '.join(loaded)} (python-control only with symdesign.twin)")
+    print(f"'import symdesign' loads: {', '.join(loaded)} (python-control only with symdesign.twin.design)")
     print(f"Import breakdown ({len(imports)} fresh processes, medians, incremental in this order):")
     parts = [f"{k} {_fmt(statistics.median(x['imports'][k] for x in imports)).strip()}"
-             for k in ("numpy", "sympy", "scipy.signal", "symdesign", "symdesign.twin")]
+             for k in ("numpy", "sympy", "scipy.signal", "symdesign", "symdesign.twin.design")]
     print("  " + ", ".join(parts))
     print(f"  total {_fmt(statistics.median(x['imports']['total'] for x in imports)).strip()}"
-          " (symdesign.twin adds python-control)")
+          " (symdesign.twin.design adds python-control)")
     print()
     print("'x cached design' = row median / median of cached design() for that loop.")
     print("'twin / cached design' > 1 means the cached closed forms are that many times faster "

@@ -10,7 +10,7 @@ What is measured, for the thesis velocity loop (``examples/velocity_settling.tom
 position loop (``examples/position_settling.toml``), step reference, without and with
 the step disturbance, continuous inner loop (see benchmarks/README.md for every row):
 
-1. *symdesign* -- ``symdesign.simulator.simulate(cfg, controller, Scenario(...))`` with the
+1. *symdesign* -- ``symdesign.sim.exact.simulate(cfg, controller, Scenario(...))`` with the
    generated ``Controller`` of the configuration: the exact (matrix-exponential) hybrid
    stick-slip solution with located mode switches.  It is the reference of every
    accuracy column.
@@ -85,7 +85,7 @@ MAX_EVENTS_PER_INTERVAL = 1000
 
 def loop_parameters(cfg, ctl, disturbance: str) -> dict:
     """The numbers the hand-written loops need, read off ``cfg`` and the generated controller."""
-    from symdesign.simulator import STEP_DISTURBANCE
+    from symdesign.sim.exact import STEP_DISTURBANCE
     position = cfg.design.loop == "position"
     return {
         "J": cfg.plant.J, "Fc": cfg.plant.Fc, "Fv": cfg.plant.Fv,
@@ -97,7 +97,7 @@ def loop_parameters(cfg, ctl, disturbance: str) -> dict:
 
 
 def _samples(T: float, duration: float) -> int:
-    return int(math.floor(duration / T + 1e-9))          # as symdesign.simulator does
+    return int(math.floor(duration / T + 1e-9))          # as symdesign.sim.exact does
 
 
 def solve_ivp_loop(cfg, ctl, disturbance: str, duration: float, method: str, rtol: float,
@@ -110,7 +110,7 @@ def solve_ivp_loop(cfg, ctl, disturbance: str, duration: float, method: str, rto
     import numpy as np
     from scipy.integrate import solve_ivp
 
-    from symdesign.simulator import reference_function
+    from symdesign.sim.exact import reference_function
     p = loop_parameters(cfg, ctl, disturbance)
     J, Fc, Fv, K1, K2, Pv, Pp, d, T = (p[k] for k in ("J", "Fc", "Fv", "K1", "K2", "Pv", "Pp",
                                                       "d", "T"))
@@ -234,8 +234,8 @@ def _worker(config: str, disturbance: str, duration: float, rtol: float, atol: f
     import numpy as np
 
     from symdesign import load_config
-    from symdesign.runtime import generated_controller
-    from symdesign.simulator import reference_function
+    from symdesign.sim.exact import reference_function
+    from symdesign.sim.loader import generated_controller
     cfg = load_config(config)
     ctl = generated_controller(cfg)
     p = loop_parameters(cfg, ctl, disturbance)
@@ -328,10 +328,10 @@ def _stick_per_interval(tr, sticks_at_start: bool) -> list[float]:
 def bench_scenario(loop: str, disturbance: str, duration: float, repeat: int) -> dict:
     """symdesign and the solve_ivp rows, interleaved in every repetition."""
     from symdesign import load_config
-    from symdesign.cases import CASES
-    from symdesign.metrics import stick_time
-    from symdesign.runtime import generated_controller
-    from symdesign.simulator import Scenario, simulate
+    from symdesign.sim.exact import Scenario, simulate
+    from symdesign.sim.loader import generated_controller
+    from symdesign.sim.metrics import stick_time
+    from symdesign.studies.cases import CASES
     cfg = load_config(LOOPS[loop])
     ctl = generated_controller(cfg)
     case = next((n for n, (f, c) in CASES.items()

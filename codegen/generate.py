@@ -27,11 +27,11 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from symdesign.codegen.render import LANGUAGES, render_files, write_files
+from symdesign.codegen.spec import check_name, controller_spec, spec_hash
+
 from symdesign.config import Config, load_config
 from symdesign.errors import ConfigError
-
-from .render import LANGUAGES, render_files, write_files
-from .spec import check_name, controller_spec, spec_hash
 
 __all__ = ["generate", "regenerate", "plan", "render_plan", "MANIFEST", "PLAN", "parse_languages"]
 
@@ -62,7 +62,7 @@ def _versions() -> dict[str, str]:
 
 
 def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str], dict]:
-    from symdesign.evaluate import design
+    from symdesign.designs.evaluate import design
     check_name(name)
     langs = parse_languages(tuple(languages))
     spec = controller_spec(design(cfg), name=name)

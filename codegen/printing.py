@@ -1,6 +1,6 @@
 """Print the control law's arithmetic with SymPy's code printers; templates only place it.
 
-The law (:mod:`symdesign.twin_law` states it) is built as SymPy expressions over
+The law (:mod:`symdesign.twin.law` states it) is built as SymPy expressions over
 symbols whose names are the target language's own spelling of the state and the
 constants (``self._r1`` in Python, ``s->r1`` and ``NAME_N1_0`` in C), then printed
 with :func:`sympy.pycode` / :func:`sympy.ccode`.  The printers put terms in SymPy's

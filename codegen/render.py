@@ -1,9 +1,9 @@
 """Render controller specs through the Jinja2 templates into files, atomically.
 
 One strict, cached environment (``StrictUndefined``: a missing variable fails).
-Template paths mirror output paths: ``python/controller.py.jinja`` renders
-``NAME.py``, ``c/controller.h.jinja`` and ``c/controller.c.jinja`` render ``NAME.h``
-and ``NAME.c``.  Every file is written to a temporary file in the target folder and
+Template paths mirror output paths: ``python/templates/controller.py.jinja``
+renders ``NAME.py``, ``c/templates/controller.h.jinja`` and ``c/templates/controller.c.jinja``
+render ``NAME.h`` and ``NAME.c``.  Every file is written to a temporary file in the target folder and
 renamed over the old one, so an interrupted run leaves the previous file intact.
 
 Examples
@@ -28,19 +28,25 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
+from symdesign.codegen.printing import (
+    compensation_fields,
+    compensation_terms,
+    constants,
+    inner_terms,
+    outer_terms,
+)
+from symdesign.codegen.spec import spec_hash
 
 from symdesign.errors import ConfigError
 
-from .printing import compensation_fields, compensation_terms, constants, inner_terms, outer_terms
-from .spec import spec_hash
-
 __all__ = ["LANGUAGES", "environment", "render_files", "write_atomic", "write_files"]
 
-TEMPLATES = Path(__file__).parent / "templates"
-#: language -> (template, output suffix)
+#: The folder of the backends: each language's templates are in ``<language>/templates/``.
+BACKENDS = Path(__file__).parent
+#: language -> (template, output suffix); template paths are relative to :data:`BACKENDS`.
 LANGUAGES: dict[str, tuple[tuple[str, str], ...]] = {
-    "python": (("python/controller.py.jinja", ".py"),),
-    "c": (("c/controller.h.jinja", ".h"), ("c/controller.c.jinja", ".c")),
+    "python": (("python/templates/controller.py.jinja", ".py"),),
+    "c": (("c/templates/controller.h.jinja", ".h"), ("c/templates/controller.c.jinja", ".c")),
 }
 
 
@@ -48,7 +54,7 @@ LANGUAGES: dict[str, tuple[tuple[str, str], ...]] = {
 def environment() -> jinja2.Environment:
     """The one Jinja environment: strict, trimmed, trailing newline kept."""
     return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        loader=jinja2.FileSystemLoader(str(BACKENDS)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
         lstrip_blocks=True,

@@ -1,6 +1,6 @@
 """The plain-data seam between a design and the templates.
 
-:func:`controller_spec` turns an evaluated :class:`~symdesign.evaluate.Design` into a
+:func:`controller_spec` turns an evaluated :class:`~symdesign.designs.evaluate.Design` into a
 dict of strings, numbers and lists only — it survives ``json.dumps(sort_keys=True)``
 unchanged, and its hash decides whether files must be regenerated.  Templates see
 nothing else.
@@ -8,7 +8,7 @@ nothing else.
 Examples
 --------
 >>> from symdesign.config import config_from_dict
->>> from symdesign.evaluate import design
+>>> from symdesign.designs.evaluate import design
 >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
 ...                         "design": {"loop": "velocity", "Pv": 50.975}})
 >>> spec = controller_spec(design(cfg), name="vel")
@@ -25,8 +25,8 @@ import math
 import re
 from typing import Any
 
-from symdesign.derivation import source_hash
 from symdesign.errors import ConfigError
+from symdesign.symbolic.derivation import source_hash
 
 __all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec"]
 

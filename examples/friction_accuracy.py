@@ -19,10 +19,10 @@ from dataclasses import replace
 import numpy as np
 
 from symdesign import load_config
-from symdesign.cases import CASES, case_config, trajectory_difference
-from symdesign.metrics import metrics
-from symdesign.runtime import generated_controller
-from symdesign.simulator import DISTURBANCES, Scenario, simulate
+from symdesign.sim.exact import DISTURBANCES, Scenario, simulate
+from symdesign.sim.loader import generated_controller
+from symdesign.sim.metrics import metrics
+from symdesign.studies.cases import CASES, case_config, trajectory_difference
 
 
 def run(cfg, sc):

@@ -9,11 +9,11 @@ the velocity reversals of the reference motion: the zero crossings of r in the v
 loop, the reversals of r in the position loop.
 """
 from symdesign import load_config
-from symdesign.cases import CASES, case_config
-from symdesign.metrics import metrics
-from symdesign.pid import pid_controller
-from symdesign.runtime import generated_controller
-from symdesign.simulator import Scenario, simulate
+from symdesign.designs.pid import pid_controller
+from symdesign.sim.exact import Scenario, simulate
+from symdesign.sim.loader import generated_controller
+from symdesign.sim.metrics import metrics
+from symdesign.studies.cases import CASES, case_config
 
 sc = Scenario(duration=2.0)
 for example in ("velocity_settling", "position_settling"):

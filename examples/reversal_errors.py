@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 import time
 
-from symdesign.reversals import reversal_study
+from symdesign.studies.reversals import reversal_study
 
 
 def main() -> int:

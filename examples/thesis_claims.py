@@ -2,13 +2,13 @@
 
 Run:  .venv/bin/python examples/thesis_claims.py
 
-Simulates only the scenarios the claims are read from (symdesign.claims.CLAIM_SCENARIOS)
+Simulates only the scenarios the claims are read from (symdesign.studies.claims.CLAIM_SCENARIOS)
 with the generated controllers of the four cases on the true plant, and prints each
 claim with the measured figure and the verdict.  `symdesign report` does the same as
 part of the whole chapter-3 grid (its "statements" table equals this output).
 """
-from symdesign.chapter3 import run_grid, scenario_grid
-from symdesign.claims import CLAIM_SCENARIOS, evaluate_claims
+from symdesign.studies.chapter3 import run_grid, scenario_grid
+from symdesign.studies.claims import CLAIM_SCENARIOS, evaluate_claims
 
 specs = [s for s in scenario_grid() if s.key in CLAIM_SCENARIOS]
 for c in evaluate_claims(run_grid(specs)):

@@ -1,9 +1,9 @@
 """symdesign: symbolic-first design of friction-compensating motion controllers.
 
 The pipeline: a :class:`~symdesign.config.Config` (plant, specs, structural
-choices) -> :func:`~symdesign.derivation.derive` (SymPy closed forms, cached by
-structure) -> :func:`~symdesign.evaluate.design` (numbers, from the closed forms) ->
-python-control objects, JSON, generated code.  :func:`~symdesign.twin.numeric_design`
+choices) -> :func:`~symdesign.symbolic.derivation.derive` (SymPy closed forms, cached by
+structure) -> :func:`~symdesign.designs.evaluate.design` (numbers, from the closed forms) ->
+python-control objects, JSON, generated code.  :func:`~symdesign.twin.design.numeric_design`
 is the independent numeric design the closed forms are checked against.
 
 Examples
@@ -15,10 +15,10 @@ Examples
 2.136004
 """
 
-from .config import Config, Structure, config_from_dict, load_config
-from .derivation import Derivation, derive
-from .errors import ConfigError, DegreeError, NotCoprimeError, ParameterError, SymdesignError
-from .evaluate import Design, design
+from symdesign.config import Config, Structure, config_from_dict, load_config
+from symdesign.designs.evaluate import Design, design
+from symdesign.errors import ConfigError, DegreeError, NotCoprimeError, ParameterError, SymdesignError
+from symdesign.symbolic.derivation import Derivation, derive
 
 __version__ = "0.1.0"
 

@@ -1,0 +1,376 @@
+"""Reading a configuration: TOML, ``--set`` overrides, validation — the one place input is checked.
+
+A configuration is a TOML file with the tables ``[plant]``, ``[design]``,
+``[reference]``, ``[limits]`` and ``[compensation]`` (docs/configuration.md lists every
+key).  :func:`load_config` reads it, applies ``--set table.key=value`` overrides, checks
+every value once, and returns a frozen :class:`~symdesign.config.schema.Config`.  Both the
+symbolic derivation and the numeric twin start from a ``Config``; this is the only code
+they share.
+
+Examples
+--------
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> cfg.design.loop, cfg.design.friction, cfg.numbers()["PO"]
+('velocity', 'tanh', 0.05)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from symdesign.config.schema import (
+    TABLES,
+    VALID_KEYS,
+    Compensation,
+    Config,
+    DesignOptions,
+    Limits,
+    Plant,
+    Reference,
+)
+from symdesign.config.vocabulary import (
+    ADAPTATION_GAIN_DEFAULT,
+    CONTROLLERS,
+    DEADBEAT_MODELS,
+    DESIGN_MODEL_KEYS,
+    ESTIMATORS,
+    FEEDFORWARDS,
+    FF_SHAPES,
+    FRICTIONS,
+    INNER_RATIO_DEFAULT,
+    LOOPS,
+    LUGRE_VELOCITY_LOOP,
+    MAX_EXTRA_DEGREE_DEFAULT,
+    METHODS,
+    OBSERVER_BANDWIDTH_DEFAULT,
+    PLANT_MODEL_KEYS,
+    PLANT_MODELS,
+    REFERENCE_KINDS,
+)
+from symdesign.errors import ConfigError, ParameterError, UnplaceableLoopError
+
+__all__ = ["load_config", "config_from_dict", "apply_override"]
+
+
+def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Read a TOML configuration, apply ``table.key=value`` overrides and validate it.
+
+    Parameters
+    ----------
+    path
+        The TOML file.
+    overrides
+        Strings ``"table.key=value"``; ``value`` is read as a TOML value, or as a
+        bare string when it is not one (``design.loop=position``).
+
+    Raises
+    ------
+    ConfigError
+        The file is missing or not TOML, a key is unknown, a value has the wrong type.
+    ParameterError
+        A value is out of its valid range.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"configuration file {str(p)!r} does not exist; "
+                          "pass the path of a TOML file such as examples/velocity_settling.toml") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read configuration file {str(p)!r}: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{str(p)!r} is not valid TOML: {exc}") from None
+    for item in overrides:
+        apply_override(data, item)
+    return config_from_dict(data)
+
+
+def apply_override(data: dict[str, Any], item: str) -> None:
+    """Apply one ``table.key=value`` override to raw configuration data, in place."""
+    if "=" not in item or "." not in item.split("=", 1)[0]:
+        raise ConfigError(f"override {item!r} is not of the form table.key=value "
+                          "(for example design.Pv=60)")
+    dotted, raw = item.split("=", 1)
+    table, key = (s.strip() for s in dotted.split(".", 1))
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    tbl = data.setdefault(table, {})
+    if not isinstance(tbl, dict):
+        raise ConfigError(f"override {item!r}: {table!r} is not a table")
+    tbl[key] = value
+
+
+def config_from_dict(data: Mapping[str, Any]) -> Config:
+    """Validate raw configuration data (as read from TOML) into a :class:`Config`."""
+    for table in data:
+        if table not in TABLES:
+            raise ConfigError(f"unknown table [{table}]; valid tables are "
+                              + ", ".join(f"[{t}]" for t in TABLES))
+    raw = {name: dict(data.get(name, {})) for name in TABLES}
+    for name, values in raw.items():
+        for key in values:
+            if key not in VALID_KEYS[name]:
+                raise ConfigError(f"unknown key {name}.{key}; valid keys of [{name}] are "
+                                  + ", ".join(VALID_KEYS[name]))
+    # The design model's keys are allowed in [plant] whatever the true plant; an invalid
+    # friction value is reported by _design below.
+    plant = _plant(raw["plant"], raw["design"].get("friction"))
+    design = _design(raw["design"])
+    if design.friction == "lugre" and design.loop == "velocity":
+        raise UnplaceableLoopError(LUGRE_VELOCITY_LOOP)
+    reference = _reference(raw["reference"])
+    limits = _limits(raw["limits"])
+    compensation = _compensation(raw["compensation"], design)
+    return Config(plant=plant, design=design, reference=reference, limits=limits,
+                  compensation=compensation)
+
+
+def _number(table: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{table}.{key} = {value!r} is not a number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{table}.{key} = {value!r} is not finite; give a finite number")
+    return v
+
+
+def _choice(table: str, key: str, value: Any, valid: tuple[str, ...]) -> str:
+    if value not in valid:
+        raise ConfigError(f"{table}.{key} = {value!r} is not valid; choose one of "
+                          + ", ".join(repr(v) for v in valid))
+    return value
+
+
+def _positive(table: str, key: str, value: Any, what: str = "") -> float:
+    v = _number(table, key, value)
+    if v <= 0:
+        raise ParameterError(f"{table}.{key} = {value!r} must be > 0{what}")
+    return v
+
+
+def _plant(values: dict[str, Any], friction: Any = None) -> Plant:
+    for key in ("J", "Fc", "Fv"):
+        if key not in values:
+            raise ConfigError(f"plant.{key} is missing; [plant] needs J (> 0), Fc (>= 0) and Fv (>= 0)")
+    J = _positive("plant", "J", values["J"], " (the inertia)")
+    out = {"J": J}
+    for key in ("Fc", "Fv"):
+        v = _number("plant", key, values[key])
+        if v < 0:
+            raise ParameterError(f"plant.{key} = {values[key]!r} is negative; friction must be >= 0")
+        out[key] = v
+    out.update(_plant_model(values, out["Fc"], friction))
+    return Plant(**out)
+
+
+def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None) -> dict[str, Any]:
+    """``model`` and the dynamic-friction keys it needs (``PLANT_MODEL_KEYS``), checked.
+
+    A key is required, and allowed, when the true plant (``model``) or the design model
+    (``[design] friction``, ``DESIGN_MODEL_KEYS``) uses it.
+    """
+    model = _choice("plant", "model", values.get("model", "coulomb"), PLANT_MODELS)
+    design_keys = DESIGN_MODEL_KEYS.get(friction, ()) if isinstance(friction, str) else ()
+    needed = PLANT_MODEL_KEYS[model] + tuple(k for k in design_keys
+                                              if k not in PLANT_MODEL_KEYS[model])
+    uses = ", ".join(PLANT_MODEL_KEYS[model]) or "none of Fs, vs, sigma0, sigma1"
+    if design_keys:
+        uses += f" (and design.friction = {friction!r} uses {', '.join(design_keys)})"
+    out: dict[str, Any] = {"model": model}
+    for key in ("Fs", "vs", "sigma0", "sigma1"):
+        if key in values and key not in needed:
+            raise ConfigError(f"plant.{key} is not used by plant.model = {model!r}, which uses "
+                              f"{uses}; leave it out or choose a model that uses it")
+    for key in needed:
+        if key not in values:
+            if key in PLANT_MODEL_KEYS[model]:
+                who, keys = f"plant.model = {model!r}", PLANT_MODEL_KEYS[model]
+            else:
+                who, keys = f"design.friction = {friction!r} (the design model)", design_keys
+            raise ConfigError(f"plant.{key} is missing; {who} needs {', '.join(keys)}")
+    if "Fs" in values:
+        Fs = _number("plant", "Fs", values["Fs"])
+        if Fs < Fc:
+            raise ParameterError(f"static friction below Coulomb friction: plant.Fs = {values['Fs']!r} "
+                                 f"< plant.Fc = {Fc!r}; give Fs >= Fc")
+        out["Fs"] = Fs
+    if "vs" in values:
+        out["vs"] = _positive("plant", "vs", values["vs"], " (the Stribeck velocity)")
+    if "sigma0" in values:
+        out["sigma0"] = _positive("plant", "sigma0", values["sigma0"], " (the bristle stiffness)")
+    if "sigma1" in values:
+        s1 = _number("plant", "sigma1", values["sigma1"])
+        if s1 < 0:
+            raise ParameterError(f"plant.sigma1 = {values['sigma1']!r} is negative; the bristle "
+                                 "damping must be >= 0")
+        out["sigma1"] = s1
+    if model == "dahl" and Fc <= 0:
+        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'dahl' "
+                             "(the Dahl model divides by Fc)")
+    if friction == "lugre" and Fc <= 0:
+        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with design.friction = 'lugre' (the "
+                             "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")
+    if model == "lugre" and Fc <= 0:
+        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'lugre' (the "
+                             "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")
+    return out
+
+
+def _degrees(key: str, value: Any) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value)):
+        raise ConfigError(f"design.{key} = {value!r} must be a list of two non-negative integers "
+                          "[deg X, deg Y]; leave it out for the minimal degrees")
+    return (value[0], value[1])
+
+
+def _design(values: dict[str, Any]) -> DesignOptions:
+    if "loop" not in values:
+        raise ConfigError("design.loop is missing; choose 'velocity' or 'position'")
+    d = DesignOptions(loop=_choice("design", "loop", values["loop"], LOOPS))
+    out: dict[str, Any] = {"loop": d.loop}
+    out["friction"] = _choice("design", "friction", values.get("friction", d.friction), FRICTIONS)
+    out["method"] = _choice("design", "method", values.get("method", d.method), METHODS)
+    out["controller"] = _choice("design", "controller", values.get("controller", d.controller),
+                                CONTROLLERS)
+    out["deadbeat_model"] = _choice("design", "deadbeat_model",
+                                    values.get("deadbeat_model", d.deadbeat_model), DEADBEAT_MODELS)
+    lam = _number("design", "lam", values.get("lam", d.lam))
+    if out["friction"] == "tanh" and lam <= 0:
+        raise ParameterError(f"design.lam = {values.get('lam')!r} must be > 0 with friction = 'tanh'")
+    out["lam"] = lam
+    for key in ("settling_time", "sample_time"):
+        out[key] = _positive("design", key, values.get(key, getattr(d, key)), " (a time in seconds)")
+    po = _number("design", "overshoot", values.get("overshoot", d.overshoot))
+    if not 0 < po < 100:
+        raise ParameterError(f"design.overshoot = {values.get('overshoot')!r} must lie in (0, 100) "
+                             "percent (5 for 5 %)")
+    out["overshoot"] = po
+    for key in ("Pv", "Pp"):
+        if key in values:
+            out[key] = _positive("design", key, values[key], "; leave it out to choose it automatically")
+    out["tracking_degrees"] = _degrees("tracking_degrees", values.get("tracking_degrees"))
+    out["feedback_degrees"] = _degrees("feedback_degrees", values.get("feedback_degrees"))
+    if "inner_sample_time" in values:
+        ti = _positive("design", "inner_sample_time", values["inner_sample_time"], " (seconds)")
+        ratio = out["sample_time"] / ti
+        if ti > out["sample_time"] or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ParameterError(
+                f"design.inner_sample_time = {values['inner_sample_time']!r} must divide "
+                f"design.sample_time = {out['sample_time']!r} a whole number of times "
+                f"(for example {out['sample_time'] / INNER_RATIO_DEFAULT:g})")
+        out["inner_sample_time"] = ti
+    out.update(_effort(values, out))
+    return DesignOptions(**out)
+
+
+def _effort(values: dict[str, Any], out: dict[str, Any]) -> dict[str, Any]:
+    """The effort-limited deadbeat keys: ``peak_command``, ``peak_force``, ``max_extra_degree``."""
+    eff: dict[str, Any] = {}
+    for key in ("peak_command", "peak_force"):
+        if key in values:
+            eff[key] = _positive("design", key, values[key], "; leave it out for no limit")
+    if "max_extra_degree" in values:
+        k = values["max_extra_degree"]
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= 20:
+            raise ConfigError(f"design.max_extra_degree = {k!r} must be an integer from 0 to 20 "
+                              f"(default {MAX_EXTRA_DEGREE_DEFAULT})")
+        eff["max_extra_degree"] = k
+    if eff.keys() & {"peak_command", "peak_force"}:
+        if out["controller"] != "deadbeat":
+            raise ConfigError(f"design.peak_command/peak_force limit a deadbeat command, but "
+                              f"design.controller = {out['controller']!r}; set it to 'deadbeat'")
+        if out["tracking_degrees"] is not None:
+            raise ConfigError(f"design.tracking_degrees = {list(out['tracking_degrees'])} and "
+                              "design.peak_command/peak_force both choose the tracking degrees; leave "
+                              "design.tracking_degrees out (the search starts at the minimal degrees)")
+    return eff
+
+
+def _limits(values: dict[str, Any]) -> Limits:
+    out = {}
+    for key in ("u_max", "c_max"):
+        if key in values:
+            out[key] = _positive("limits", key, values[key], "; leave it out for no limit")
+    return Limits(**out)
+
+
+def _reference(values: dict[str, Any]) -> Reference:
+    r = Reference()
+    kind = _choice("reference", "kind", values.get("kind", r.kind), REFERENCE_KINDS)
+    amplitude = _number("reference", "amplitude", values.get("amplitude", r.amplitude))
+    if amplitude == 0:
+        raise ParameterError("reference.amplitude = 0 gives no reference; give a non-zero amplitude")
+    omega = _positive("reference", "omega", values.get("omega", r.omega), " (rad/s)")
+    digits = values.get("round_digits")
+    if digits is not None and (isinstance(digits, bool) or not isinstance(digits, int) or digits < 1):
+        raise ConfigError(f"reference.round_digits = {digits!r} must be an integer >= 1 "
+                          "(significant digits), or left out for the exact internal model")
+    return Reference(kind=kind, amplitude=amplitude, omega=omega, round_digits=digits)
+
+
+def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation:
+    """The ``[compensation]`` table, checked against the design it compensates."""
+    ff = _choice("compensation", "feedforward", values.get("feedforward", "none"), FEEDFORWARDS)
+    est = _choice("compensation", "estimator", values.get("estimator", "none"), ESTIMATORS)
+    out: dict[str, Any] = {"feedforward": ff, "estimator": est}
+
+    def unused(key: str, needs: str) -> None:
+        if key in values:
+            raise ConfigError(f"compensation.{key} is only used with {needs}; leave it out or "
+                              f"set {needs}")
+
+    if ff == "none":
+        unused("shape", "compensation.feedforward = 'reference' or 'measured'")
+    else:
+        out["shape"] = _choice("compensation", "shape", values.get("shape", "sgn"), FF_SHAPES)
+        if out["shape"] == "tanh" and design.lam <= 0:
+            raise ParameterError(f"compensation.shape = 'tanh' uses design.lam = {design.lam!r}, "
+                                 "which must be > 0")
+    if ff == "measured":
+        if "deadzone" not in values:
+            raise ConfigError("compensation.deadzone is missing; feedforward = 'measured' needs "
+                              "the velocity below which no friction is compensated (>= 0)")
+        dz = _number("compensation", "deadzone", values["deadzone"])
+        if dz < 0:
+            raise ParameterError(f"compensation.deadzone = {values['deadzone']!r} is negative; give "
+                                 "a velocity >= 0")
+        out["deadzone"] = dz
+    else:
+        unused("deadzone", "compensation.feedforward = 'measured'")
+    nyquist = math.pi / design.inner_period
+    if est == "observer":
+        bw = _number("compensation", "observer_bandwidth",
+                     values.get("observer_bandwidth", OBSERVER_BANDWIDTH_DEFAULT))
+        if not 0 < bw <= nyquist:
+            raise ParameterError(
+                f"compensation.observer_bandwidth = {bw!r} must lie in (0, pi/Ti] = (0, {nyquist:.6g}] "
+                f"rad/s (Ti = {design.inner_period!r} s, the inner sample time)")
+        out["observer_bandwidth"] = bw
+    else:
+        unused("observer_bandwidth", "compensation.estimator = 'observer'")
+    if est == "adaptive":
+        if ff == "none":
+            raise ConfigError("compensation.estimator = 'adaptive' adapts the feedforward's Coulomb "
+                              "estimate, but compensation.feedforward = 'none'; set it to "
+                              "'reference' or 'measured'")
+        out["adaptation_gain"] = _positive(
+            "compensation", "adaptation_gain", values.get("adaptation_gain", ADAPTATION_GAIN_DEFAULT),
+            " (the adaptive estimate's rate, 1/s)")
+    else:
+        unused("adaptation_gain", "compensation.estimator = 'adaptive'")
+    return Compensation(**out)
+
+# ---------------------------------------------------------------- end of friction compensation

@@ -1,0 +1,238 @@
+"""The configuration's schema: frozen dataclasses, one per TOML table.
+
+:class:`Config` holds a :class:`Plant`, :class:`DesignOptions`, :class:`Reference`,
+:class:`Limits` and :class:`Compensation`, each already validated by
+:mod:`symdesign.config.load` (build one with :func:`~symdesign.config.load_config` or
+:func:`~symdesign.config.config_from_dict`, not by hand).
+
+Examples
+--------
+>>> from symdesign.config import config_from_dict
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> cfg.structure().key()[:8], cfg.design.inner_ratio
+('velocity', 20)
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from symdesign.config.vocabulary import INNER_RATIO_DEFAULT, MAX_EXTRA_DEGREE_DEFAULT
+
+__all__ = ["Plant", "DesignOptions", "Limits", "Reference", "Structure", "Config", "Compensation",
+           "TABLES", "VALID_KEYS"]
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Physical plant ``J q'' + F = u + d``; ``model`` chooses the friction force ``F``.
+
+    ``"coulomb"`` (the default) is ``F = Fc sgn(q') + Fv q'`` with true sticking;
+    ``"stribeck"``, ``"dahl"`` and ``"lugre"`` use the static friction ``Fs``, the
+    Stribeck velocity ``vs`` and the bristle stiffness and damping ``sigma0``,
+    ``sigma1`` (README, "Dynamic friction models").  Only the simulator reads
+    ``model`` and those four keys, except that the design model ``[design] friction =
+    "lugre"`` reads ``sigma0`` and ``sigma1`` too (whatever ``model`` is).
+    """
+
+    J: float
+    Fc: float
+    Fv: float
+    model: str = "coulomb"
+    Fs: float | None = None
+    vs: float | None = None
+    sigma0: float | None = None
+    sigma1: float | None = None
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """Structural choices and specifications of one design."""
+
+    loop: str
+    friction: str = "tanh"
+    lam: float = 2.0
+    method: str = "settling"
+    settling_time: float = 0.01
+    overshoot: float = 5.0
+    sample_time: float = 0.01
+    controller: str = "deadbeat"
+    Pv: float | None = None
+    Pp: float | None = None
+    deadbeat_model: str = "design"
+    tracking_degrees: tuple[int, int] | None = None
+    feedback_degrees: tuple[int, int] | None = None
+    inner_sample_time: float | None = None
+    # Effort-limited deadbeat (symdesign.designs.effort); None: not set.
+    peak_command: float | None = None
+    peak_force: float | None = None
+    max_extra_degree: int | None = None
+
+    @property
+    def extra_degree_limit(self) -> int:
+        """``max_extra_degree``, default 4: how far the effort search raises the tracking degrees."""
+        return MAX_EXTRA_DEGREE_DEFAULT if self.max_extra_degree is None else self.max_extra_degree
+
+    @property
+    def inner_period(self) -> float:
+        """The inner loop's sample time: ``inner_sample_time``, default ``sample_time / 20``."""
+        if self.inner_sample_time is not None:
+            return self.inner_sample_time
+        return self.sample_time / INNER_RATIO_DEFAULT
+
+    @property
+    def inner_ratio(self) -> int:
+        """Inner samples per outer sample (an integer by validation)."""
+        return int(round(self.sample_time / self.inner_period))
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Optional saturation of the motor force ``|u| <= u_max`` and the command ``|c| <= c_max``."""
+
+    u_max: float | None = None
+    c_max: float | None = None
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Reference signal: ``step`` of height ``A``, ``ramp`` ``A t`` or ``sine`` ``A sin(omega t)``."""
+
+    kind: str = "step"
+    amplitude: float = 1.0
+    omega: float = 2.0
+    round_digits: int | None = None
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What a symbolic derivation depends on: the choices, not the numbers.
+
+    Two configurations with equal :class:`Structure` share one derivation (and one
+    cache entry); only their numbers differ.
+    """
+
+    loop: str
+    friction: str
+    method: str
+    controller: str
+    deadbeat_model: str
+    reference: str
+    tracking_degrees: tuple[int, int] | None = None
+    feedback_degrees: tuple[int, int] | None = None
+
+    def key(self) -> str:
+        """A stable text key of the structure, used for cache file names."""
+        parts = [self.loop, self.friction, self.method, self.controller,
+                 self.deadbeat_model, self.reference]
+        for degs in (self.tracking_degrees, self.feedback_degrees):
+            parts.append("min" if degs is None else f"{degs[0]}-{degs[1]}")
+        return "_".join(parts)
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration."""
+
+    plant: Plant
+    design: DesignOptions
+    reference: Reference = field(default_factory=Reference)
+    limits: Limits = field(default_factory=Limits)
+    compensation: Compensation = field(default_factory=lambda: Compensation())
+
+    def structure(self) -> Structure:
+        """The structural choices that key the symbolic derivation."""
+        d = self.design
+        return Structure(
+            loop=d.loop, friction=d.friction, method=d.method, controller=d.controller,
+            deadbeat_model=d.deadbeat_model, reference=self.reference.kind,
+            tracking_degrees=d.tracking_degrees, feedback_degrees=d.feedback_degrees,
+        )
+
+    def numbers(self) -> dict[str, float]:
+        """Values of the primary symbols (``PO`` as a fraction, ``T`` the sample time).
+
+        ``Pv`` and ``Pp`` are absent when they are to be chosen automatically.
+        ``sigma0``, ``sigma1`` are the plant's with ``friction = "lugre"`` and 0 otherwise
+        (no other design model's closed forms hold them), so a true-plant model's keys
+        never change another design's numbers.
+        """
+        d, r = self.design, self.reference
+        lugre = d.friction == "lugre"
+        out = {
+            "J": self.plant.J, "Fc": self.plant.Fc, "Fv": self.plant.Fv,
+            "lam": d.lam, "T": d.sample_time, "Ts": d.settling_time,
+            "PO": d.overshoot / 100.0, "A": r.amplitude, "omega": r.omega,
+            "sigma0": float(self.plant.sigma0) if lugre else 0.0,
+            "sigma1": float(self.plant.sigma1) if lugre else 0.0,
+        }
+        if d.Pv is not None:
+            out["Pv"] = d.Pv
+        if d.Pp is not None and d.loop == "position":
+            out["Pp"] = d.Pp
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data of the configuration (``None`` values left out), TOML-shaped."""
+        def clean(obj: Any) -> dict[str, Any]:
+            return {k: (list(v) if isinstance(v, tuple) else v)
+                    for k, v in asdict(obj).items() if v is not None}
+        plant = clean(self.plant)
+        if plant["model"] == "coulomb":
+            # The default true plant is left out, so specs and manifests of existing
+            # designs stay byte-identical.
+            del plant["model"]
+        out = {"plant": plant, "design": clean(self.design),
+               "reference": clean(self.reference), "limits": clean(self.limits)}
+        if self.compensation.enabled:
+            # Left out when off, so specs of uncompensated designs stay byte-identical.
+            out["compensation"] = clean(self.compensation)
+        return out
+
+    def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
+        """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed."""
+        d = self.design
+        return replace(self, design=replace(d, Pv=d.Pv if Pv is None else Pv,
+                                            Pp=d.Pp if Pp is None else Pp))
+
+
+@dataclass(frozen=True)
+class Compensation:
+    """Friction compensation added to the generated inner loop (README, "Friction compensation").
+
+    ``feedforward`` adds ``Fc_hat shape(x)`` to the motor force, with ``x`` the inner
+    loop's velocity demand ``rv`` (``"reference"``) or the measured ``v``
+    (``"measured"``, zero while ``|v| < deadzone``).  ``estimator = "observer"`` adds the
+    estimate ``d_hat`` of a disturbance observer of bandwidth ``observer_bandwidth``
+    (rad/s); ``"adaptive"`` adapts ``Fc_hat`` from the design's ``Fc`` with the gain
+    ``adaptation_gain``.  All off by default: the design and its generated files are
+    then exactly those without compensation.
+
+    Examples
+    --------
+    >>> Compensation().enabled, Compensation(estimator="observer").enabled
+    (False, True)
+    """
+
+    feedforward: str = "none"
+    shape: str = "sgn"
+    deadzone: float | None = None
+    estimator: str = "none"
+    observer_bandwidth: float | None = None
+    adaptation_gain: float | None = None
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any compensation is added to the inner loop."""
+        return self.feedforward != "none" or self.estimator != "none"
+
+
+#: The TOML tables and the dataclass each one fills.
+TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference": Reference,
+                           "limits": Limits, "compensation": Compensation}
+#: The keys each table accepts.
+VALID_KEYS: dict[str, tuple[str, ...]] = {
+    name: tuple(f.name for f in cls.__dataclass_fields__.values()) for name, cls in TABLES.items()
+}

@@ -1,0 +1,437 @@
+"""Batch design: the cached closed forms evaluated over arrays of parameter sets.
+
+:func:`batch_design` evaluates the design of one configuration for ``N`` parameter
+sets at once.  The printed closed forms (:meth:`Derivation.evaluate
+<symdesign.symbolic.derivation.Derivation.evaluate>`) broadcast over numpy arrays, and so do
+the deadbeat polynomials' closed forms in ``Np_k, Dp_k, Dr_k``; what a single
+:func:`~symdesign.designs.evaluate.design` does per design besides is done here on stacked
+arrays: the coprimality checks (the roots of ``Np``, ``Dp``, ``Dr`` as eigenvalues of
+stacked companion matrices, the condition numbers of stacked Sylvester matrices) and
+the achieved step-response metrics.  The result holds every quantity of ``symdesign
+design --json`` as arrays with one row per parameter set, and equals ``N`` single
+designs (``tests/test_batch.py`` checks 1e-12 relative).
+
+Gains: automatic tuning of ``Pv``/``Pp`` is a search per design, so a batch design
+needs them given, in the configuration or as arrays; without them it raises
+:class:`~symdesign.errors.ParameterError`.  Tune once on the nominal parameters with
+:func:`~symdesign.designs.evaluate.design` and pass its gains (``cfg.with_gains(Pv=d.Pv,
+Pp=d.Pp)``) to keep them fixed over the batch.
+
+Examples
+--------
+>>> import numpy as np
+>>> from symdesign.config import config_from_dict
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> b = batch_design(cfg, {"J": [0.0023, 0.0025, 0.003]})
+>>> b.n, b.N1.shape, b.Dc.shape
+(3, (3, 1), (3, 2))
+>>> [round(float(x), 6) for x in b.N1[:, 0]]
+[2.136004, 2.293859, 2.689722]
+>>> round(b.to_dict(0)["Dc"][1], 6)
+0.191597
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from symdesign.config import Config
+from symdesign.designs import tuning
+from symdesign.designs.evaluate import COND_LIMIT, _check_coprime
+from symdesign.errors import ConfigError, NotCoprimeError, ParameterError
+from symdesign.symbolic import diophantine
+from symdesign.symbolic.derivation import ARGUMENTS, Derivation, derive
+
+__all__ = ["BatchDesign", "batch_design", "BATCH_PARAMETERS"]
+
+#: Names a batch varies: the primary symbols (``T`` the sample time, ``Ts`` the
+#: settling time, ``PO`` the overshoot as a fraction, ``A``/``omega`` the reference).
+BATCH_PARAMETERS = ARGUMENTS
+#: Rows of the achieved-metrics computation held in memory at once.
+_ACHIEVED_BLOCK = 256
+
+
+def _column(value: Any, n: int) -> np.ndarray:
+    """A coefficient (number or array) as a float array of shape ``(n,)``."""
+    return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+
+
+def _stack(values: list, n: int) -> np.ndarray:
+    """A coefficient list (numbers or arrays) as an ``(n, len)`` float array."""
+    return np.stack([_column(v, n) for v in values], axis=-1)
+
+
+def _check_values(name: str, x: np.ndarray, cfg: Config) -> None:
+    """The physical ranges :mod:`symdesign.config` enforces, row by row."""
+    rules = {
+        "J": (lambda v: v > 0, "> 0 (the inertia)"),
+        "Fc": (lambda v: v >= 0, ">= 0 (friction)"), "Fv": (lambda v: v >= 0, ">= 0 (friction)"),
+        "T": (lambda v: v > 0, "> 0 (the sample time)"), "Ts": (lambda v: v > 0, "> 0 (the settling time)"),
+        "PO": (lambda v: (v > 0) & (v < 1), "in (0, 1) (the overshoot as a fraction)"),
+        "Pv": (lambda v: v > 0, "> 0"), "Pp": (lambda v: v > 0, "> 0"),
+        "omega": (lambda v: v > 0, "> 0 (rad/s)"), "A": (lambda v: v != 0, "non-zero"),
+        "lam": ((lambda v: v > 0) if cfg.design.friction == "tanh" else (lambda v: v == v),
+                "> 0 with friction = 'tanh'"),
+        # The LuGre design model's bristles (0, and unused, with the other design models).
+        "sigma0": ((lambda v: v > 0) if cfg.design.friction == "lugre" else (lambda v: v == 0),
+                   "> 0 with friction = 'lugre' (0 otherwise)"),
+        "sigma1": ((lambda v: v >= 0) if cfg.design.friction == "lugre" else (lambda v: v == 0),
+                   ">= 0 with friction = 'lugre' (0 otherwise)"),
+    }
+    ok, what = rules[name]
+    bad = ~(np.isfinite(x) & ok(x))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ParameterError(f"batch parameter {name}[{i}] = {float(x[i])!r} is not valid; {name} must be "
+                             f"finite and {what}")
+
+
+def _parameters(cfg: Config, params: Mapping[str, Any]
+                ) -> tuple[dict[str, np.ndarray], dict[str, Any], int]:
+    """The numbers of ``cfg`` with ``params`` broadcast over them, as ``(n,)`` arrays, and
+    the same numbers for evaluation (arrays where varied, floats elsewhere)."""
+    for name in params:
+        if name not in BATCH_PARAMETERS:
+            raise ConfigError(f"unknown batch parameter {name!r}; valid names are the primary symbols "
+                              + ", ".join(BATCH_PARAMETERS))
+    arrays = {k: np.asarray(v, dtype=float) for k, v in params.items()}
+    for name, a in arrays.items():
+        if a.ndim > 1:
+            raise ConfigError(f"batch parameter {name!r} has shape {a.shape}; give a number or a 1-D array")
+    try:
+        shape = np.broadcast_shapes(*(a.shape for a in arrays.values())) if arrays else ()
+    except ValueError:
+        raise ConfigError("batch parameters have different lengths: "
+                          + ", ".join(f"{k}: {a.size}" for k, a in arrays.items())) from None
+    n = shape[0] if shape else 1
+    if n == 0:
+        raise ConfigError("batch parameters are empty arrays; give at least one parameter set")
+    numbers = dict(cfg.numbers())
+    numbers.update(arrays)
+    loop = cfg.design.loop
+    missing = [k for k in (("Pv", "Pp") if loop == "position" else ("Pv",)) if k not in numbers]
+    if missing:
+        raise ParameterError(
+            f"batch design needs explicit gains, {' and '.join(missing)} missing: give design."
+            f"{missing[0]} in the configuration or as an array (automatic tuning is a search per "
+            "design; tune once on the nominal with symdesign.design(cfg) and pass cfg.with_gains(...))")
+    if loop != "position":
+        numbers.pop("Pp", None)
+    out = {k: _column(v, n) for k, v in numbers.items()}
+    for name, x in out.items():
+        _check_values(name, x, cfg)
+    # What is not varied stays a Python float, so its arithmetic is the single design's
+    # (numpy's array power differs from the scalar one in the last bit).
+    evaluated = {k: (out[k] if k in arrays and arrays[k].ndim else float(out[k][0])) for k in out}
+    return out, evaluated, n
+
+
+def _companion_roots(desc: np.ndarray) -> np.ndarray:
+    """Roots of the polynomials of the rows of ``desc`` (descending coefficients,
+    leading one non-zero), as :func:`numpy.roots` finds them: eigenvalues of the
+    companion matrix, with the zeros of trailing zero coefficients appended."""
+    n, m = desc.shape
+    trailing = 0
+    while trailing < m - 1 and not np.any(desc[:, m - 1 - trailing]):
+        trailing += 1
+    core = desc[:, : m - trailing]
+    deg = core.shape[1] - 1
+    if deg == 0:
+        roots = np.zeros((n, 0), dtype=complex)
+    else:
+        comp = np.zeros((n, deg, deg))
+        comp[:, 0, :] = -core[:, 1:] / core[:, :1]
+        idx = np.arange(deg - 1)
+        comp[:, idx + 1, idx] = 1.0
+        roots = np.linalg.eigvals(comp).astype(complex)
+    return np.concatenate([roots, np.zeros((n, trailing), dtype=complex)], axis=1)
+
+
+def _closest_roots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per row, the smallest ``|x - y| / max(1, |x|)`` over roots ``x`` of ``a`` and ``y`` of ``b``."""
+    ra, rb = _companion_roots(a[:, ::-1]), _companion_roots(b[:, ::-1])
+    if ra.shape[1] == 0 or rb.shape[1] == 0:
+        return np.full(a.shape[0], np.inf)
+    dist = np.abs(ra[:, :, None] - rb[:, None, :]) / np.maximum(1.0, np.abs(ra))[:, :, None]
+    return dist.reshape(a.shape[0], -1).min(axis=1)
+
+
+def _sylvester_stack(a: np.ndarray, b: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """:func:`symdesign.symbolic.diophantine.sylvester_array` of every row of ``a``, ``b`` (full degree)."""
+    n, la = a.shape
+    lb = b.shape[1]
+    da, db = la - 1, lb - 1
+    M = np.zeros((n, max(da + nx, db + ny) + 1, nx + ny + 2))
+    for j in range(nx + 1):
+        M[:, j:j + la, j] = a
+    for j in range(ny + 1):
+        M[:, j:j + lb, nx + 1 + j] = b
+    return M
+
+
+def _check_coprime_rows(a: np.ndarray, b: np.ndarray, equation: str, degrees: tuple[int, int] | None,
+                        describe) -> np.ndarray:
+    """Condition numbers of the Sylvester matrices of every row; raises like a single design.
+
+    Rows whose highest coefficient is exactly zero (a lower degree than the structure's)
+    are checked one by one, as :func:`symdesign.designs.evaluate.design` does.
+    """
+    n = a.shape[0]
+    full = (a[:, -1] != 0) & (b[:, -1] != 0)
+    cond = np.empty(n)
+    rows = np.flatnonzero(full)
+    if rows.size:
+        sa, sb = a[rows], b[rows]
+        nx, ny = degrees if degrees is not None else diophantine.minimal_degrees(sa[0], sb[0])
+        cond[rows] = np.linalg.cond(_sylvester_stack(sa, sb, nx, ny))
+        near = _closest_roots(sa, sb) < 1e-6
+        bad = near | ~np.isfinite(cond[rows]) | (cond[rows] > COND_LIMIT)
+        if bad.any():
+            first = int(rows[np.flatnonzero(bad)[0]])
+            _raise_row(a[first], b[first], equation, degrees, first, describe)
+    for i in np.flatnonzero(~full):
+        try:
+            cond[i] = _check_coprime(list(a[i]), list(b[i]), equation, degrees)
+        except NotCoprimeError as exc:
+            raise NotCoprimeError(f"{describe(int(i))}: {exc}") from None
+    return cond
+
+
+def _raise_row(a, b, equation, degrees, i, describe) -> None:
+    try:
+        _check_coprime(list(a), list(b), equation, degrees)
+    except NotCoprimeError as exc:
+        raise NotCoprimeError(f"{describe(i)}: {exc}") from None
+    # The stacked check and the single one disagree only at the tolerance's edge.
+    raise NotCoprimeError(f"{describe(i)}: {equation} is numerically not solvable (a root of "
+                          "the two polynomials within 1e-6 of each other)")
+
+
+@dataclass(frozen=True)
+class BatchDesign:
+    """The designs of ``n`` parameter sets of one configuration, as arrays.
+
+    Every field of :class:`~symdesign.designs.evaluate.Design` with one leading axis of length
+    ``n``: scalars are ``(n,)``, polynomials ``(n, len)``, matrices ``(n, rows, cols)``.
+    Polynomials in ``q`` are ascending, in ``s`` descending.  ``None`` where the single
+    design has ``None`` (``zeta`` of the velocity loop, ``Pp``, the deadbeat
+    polynomials of pole placement).  :meth:`to_dict` gives one design's ``design
+    --json`` dict; :meth:`achieved` the measured step-response metrics.
+    """
+
+    config: Config
+    n: int
+    numbers: dict[str, np.ndarray]
+    zeta: np.ndarray | None
+    wn: np.ndarray
+    K: np.ndarray
+    Pv: np.ndarray
+    Pp: np.ndarray | None
+    target: np.ndarray
+    Tf_num: np.ndarray
+    Tf_den: np.ndarray
+    Np: np.ndarray
+    Dp: np.ndarray
+    Nr: np.ndarray
+    Dr: np.ndarray
+    N1: np.ndarray | None
+    Q1: np.ndarray | None
+    N2: np.ndarray | None
+    Dc: np.ndarray | None
+    controllable: np.ndarray
+    observable: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    sylvester_condition: dict[str, np.ndarray] = field(default_factory=dict)
+    _derivation: Derivation | None = field(default=None, repr=False, compare=False)
+    _achieved: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+    _evaluated: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def achieved(self) -> dict[str, np.ndarray]:
+        """``settling_time``, ``overshoot``, ``placement_settling_time``,
+        ``placement_overshoot`` as ``(n,)`` arrays (what ``Design.achieved`` holds).
+
+        Computed on first call, in blocks of rows: the step responses of ``Tf`` sampled
+        exactly (the ZOH closed forms at a fine step) and run as one vectorized
+        recursion over the block.
+        """
+        if not self._achieved:
+            parts = [_achieved_block(self, slice(i, min(i + _ACHIEVED_BLOCK, self.n)))
+                     for i in range(0, self.n, _ACHIEVED_BLOCK)]
+            for key in parts[0]:
+                self._achieved[key] = np.concatenate([p[key] for p in parts])
+        return self._achieved
+
+    def to_dict(self, i: int) -> dict[str, Any]:
+        """Design ``i`` as plain data: the keys of ``symdesign design --json`` (``tuning``, ``effort``: None)."""
+        d, r = self.config.design, self.config.reference
+        row = lambda a: None if a is None else [float(x) for x in a[i]]  # noqa: E731
+        ach = self.achieved()
+        return {
+            "loop": d.loop, "friction": d.friction, "method": d.method,
+            "controller": d.controller, "deadbeat_model": d.deadbeat_model,
+            "reference": r.kind, "T": float(self.numbers["T"][i]),
+            "zeta": None if self.zeta is None else float(self.zeta[i]), "wn": float(self.wn[i]),
+            "K": row(self.K), "Pv": float(self.Pv[i]),
+            "Pp": None if self.Pp is None else float(self.Pp[i]),
+            "target": {"den": row(self.target)},
+            "Tf": {"num": row(self.Tf_num), "den": row(self.Tf_den)},
+            "Np": row(self.Np), "Dp": row(self.Dp), "Nr": row(self.Nr), "Dr": row(self.Dr),
+            "N1": row(self.N1), "Q1": row(self.Q1), "N2": row(self.N2), "Dc": row(self.Dc),
+            "controllable": bool(self.controllable[i]), "observable": bool(self.observable[i]),
+            "tuning": None, "effort": None, "achieved": {k: float(v[i]) for k, v in ach.items()},
+            "sylvester_condition": {k: float(v[i]) for k, v in self.sylvester_condition.items()},
+        }
+
+
+def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
+                 derivation: Derivation | None = None) -> BatchDesign:
+    """Evaluate the design of ``cfg`` for every parameter set in ``params`` at once.
+
+    Parameters
+    ----------
+    cfg
+        The configuration: structure, and the values of every parameter not in ``params``.
+    params
+        Primary symbol name (:data:`BATCH_PARAMETERS`: ``J``, ``Fc``, ``Fv``, ``lam``,
+        ``T``, ``Ts``, ``PO`` as a fraction, ``Pv``, ``Pp``, ``A``, ``omega``) -> number
+        or 1-D array; arrays of one common length ``n`` (numbers broadcast).
+    derivation
+        The derivation to evaluate (default: :func:`~symdesign.symbolic.derivation.derive` of
+        ``cfg``'s structure, cached).
+
+    Raises
+    ------
+    ConfigError
+        An unknown parameter name, arrays of different lengths.
+    ParameterError
+        A value out of its range (the row is named), ``Pv``/``Pp`` not given, a
+        non-finite design.
+    NotCoprimeError
+        A parameter set whose ``Np`` shares a root with ``Dr`` or ``Dp`` (the row and
+        its parameters are named).
+    """
+    dsg = cfg.design
+    if dsg.peak_command is not None or dsg.peak_force is not None:
+        raise ConfigError("batch designs do not search effort-limited deadbeat degrees "
+                          f"(design.peak_command = {dsg.peak_command}, design.peak_force = {dsg.peak_force}); "
+                          "remove the limits, or design each parameter set with symdesign.design")
+    der = derivation or derive(cfg.structure())
+    numbers, evaluated, n = _parameters(cfg, params or {})
+    varied = sorted(params or {})
+
+    def describe(i: int) -> str:
+        vals = ", ".join(f"{k}={numbers[k][i]:.6g}" for k in varied)
+        return f"parameter set {i}" + (f" ({vals})" if vals else "")
+
+    out = der.evaluate(evaluated, round_digits=cfg.reference.round_digits)
+    Np, Dp, Nr, Dr = (_stack(out[k], n) for k in ("Np", "Dp", "Nr", "Dr"))
+    Tf_num, Tf_den, K = _stack(out["Tf_num"], n), _stack(out["Tf_den"], n), _stack(out["K"], n)
+    finite = np.all(np.isfinite(np.concatenate([Np, Dp, Tf_num, Tf_den, K], axis=1)), axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise ParameterError(f"{describe(i)} gives a non-finite design (overflow in e^{{AT}}); check "
+                             "that the sample time is not far beyond the loop's time constants")
+    polys: dict[str, np.ndarray | None] = dict.fromkeys(("N1", "Q1", "N2", "Dc"))
+    cond: dict[str, np.ndarray] = {}
+    if dsg.controller == "deadbeat":
+        cond["tracking"] = _check_coprime_rows(Np, Dr, "Np N1 + Dr Q1 = 1", dsg.tracking_degrees, describe)
+        cond["feedback"] = _check_coprime_rows(Np, Dp, "Np N2 + Dp Dc = 1", dsg.feedback_degrees, describe)
+        # The closed forms in Np_k, Dp_k, Dr_k broadcast over the columns.
+        outer = der.evaluate_outer(list(Np.T), list(Dp.T), list(Dr.T))
+        for key in polys:
+            polys[key] = _stack(outer[key], n)
+    ctrb, obsv = _column(out["ctrb_det"], n), _column(out["obsv_det"], n)
+    mats = {m: np.stack([_stack(row, n) for row in out[m]], axis=1) for m in ("A", "B", "C", "D")}
+    return BatchDesign(
+        config=cfg, n=n, numbers=numbers, _evaluated=evaluated,
+        zeta=None if out["zeta"] is None else _column(out["zeta"], n), wn=_column(out["wn"], n),
+        K=K, Pv=numbers["Pv"], Pp=numbers.get("Pp") if dsg.loop == "position" else None,
+        target=_stack(out["target"], n), Tf_num=Tf_num, Tf_den=Tf_den,
+        Np=Np, Dp=Dp, Nr=Nr, Dr=Dr, **polys,
+        controllable=np.isfinite(ctrb) & (ctrb != 0.0), observable=np.isfinite(obsv) & (obsv != 0.0),
+        sylvester_condition=cond, _derivation=der, **mats,
+    )
+
+
+# ------------------------------------------------------------------ achieved, vectorized
+
+def _settling_rows(y: np.ndarray, h: np.ndarray, band: float = tuning.BAND) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`symdesign.designs.tuning.settling_and_overshoot` of every row of ``y`` (steps ``h``)."""
+    err = np.abs(y - 1.0)
+    overshoot = np.maximum(0.0, np.max(y, axis=1) - 1.0) * 100.0
+    outside = err > band
+    m = y.shape[1]
+    any_out = outside.any(axis=1)
+    last = m - 1 - np.argmax(outside[:, ::-1], axis=1)
+    ts = np.zeros(y.shape[0])
+    k = np.minimum(last, m - 2)
+    rows = np.arange(y.shape[0])
+    e0, e1 = err[rows, k], err[rows, k + 1]
+    with np.errstate(all="ignore"):
+        frac = np.where(e0 != e1, (e0 - band) / (e0 - e1), 0.0)
+    ts = np.where(any_out, (k + frac) * h, 0.0)
+    ts = np.where(any_out & (last >= m - 2), np.inf, ts)
+    return ts, overshoot
+
+
+def _lfilter_rows(b: np.ndarray, a: np.ndarray, steps: int) -> np.ndarray:
+    """Unit-step responses of ``b(q)/a(q)`` (``a[:, 0] = 1``, equal lengths), one row each.
+
+    The transposed direct form II recursion of :func:`scipy.signal.lfilter`, in its
+    order of operations, vectorized over the rows: the step responses of poles near
+    ``q = 1`` carry rounding errors of about 1e-8, and this order makes them the same
+    errors as a single design's.
+    """
+    n, L = b.shape
+    z = np.zeros((n, L - 1))
+    y = np.empty((n, steps))
+    for k in range(steps):
+        yk = z[:, 0] + b[:, 0]
+        for i in range(L - 2):
+            z[:, i] = z[:, i + 1] + b[:, i + 1] - yk * a[:, i + 1]
+        z[:, L - 2] = b[:, L - 1] - yk * a[:, L - 1]
+        y[:, k] = yk
+    return y
+
+
+def _achieved_block(b: BatchDesign, rows: slice) -> dict[str, np.ndarray]:
+    der = b._derivation
+    numbers = {k: (v[rows] if isinstance(v, np.ndarray) else v) for k, v in b._evaluated.items()}
+    den = b.Tf_den[rows]
+    m = den.shape[0]
+    poles = _companion_roots(den)
+    stable = np.all(poles.real < 0, axis=1)
+    with np.errstate(all="ignore"):
+        horizon = np.where(stable, 10.0 / np.min(-poles.real, axis=1), np.nan)
+    h = np.where(np.isfinite(horizon), horizon, 1.0) / tuning._SAMPLES
+    zoh = der.evaluate(dict(numbers, T=h))
+    y = _lfilter_rows(_stack(zoh["Np"], m), _stack(zoh["Dp"], m), tuning._SAMPLES + 1)
+    ts, po = _settling_rows(y, h)
+    ts = np.where(stable, ts, np.inf)
+    po = np.where(stable, po, np.inf)
+    if b.config.design.loop == "velocity":
+        pts, ppo = np.log(1.0 / tuning.BAND) / b.wn[rows], np.zeros(m)
+    else:
+        pts, ppo = _second_order_rows(b.target[rows, 1], b.target[rows, 2])
+    return {"settling_time": ts, "overshoot": po, "placement_settling_time": pts,
+            "placement_overshoot": ppo}
+
+
+def _second_order_rows(a1: np.ndarray, a0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`symdesign.designs.tuning.second_order_step_metrics` of every ``(a1, a0)``."""
+    from symdesign.symbolic.expfuncs import NUMERIC
+    m = -a1 / 2.0
+    delta = a1 * a1 / 4.0 - a0
+    horizon = 10.0 / (-m - np.sqrt(np.maximum(delta, 0.0)))
+    t = np.linspace(0.0, horizon, 2 * tuning._SAMPLES + 1, axis=-1)
+    w = delta[:, None] * t * t
+    y = 1.0 - np.exp(m[:, None] * t) * (NUMERIC["coshsqrt"](w) - m[:, None] * t * NUMERIC["sinhcsqrt"](w))
+    return _settling_rows(y, t[:, 1] - t[:, 0])

@@ -1,0 +1,1 @@
+"""Robustness sweeps: one controller, many perturbed true plants, a resumable table."""

@@ -1,0 +1,1 @@
+"""Plant models in SymPy: the rigid body with its friction models, and LuGre."""

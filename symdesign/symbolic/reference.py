@@ -1,0 +1,50 @@
+"""References and their internal models ``R(q) = Nr(q)/Dr(q)``.
+
+``R(q)`` is the q-transform of the reference's samples ``r_k = r(kT)``; only its
+denominator ``Dr`` (the internal model) enters the Diophantine equation.
+
+=======  ==================  =================  ==============================
+kind     ``r(t)``            ``Nr``             ``Dr``
+=======  ==================  =================  ==============================
+step     ``A``               ``A``              ``1 - q``
+ramp     ``A t``             ``A T q``          ``(1 - q)^2``
+sine     ``A sin(omega t)``  ``A sin(wT) q``    ``1 - 2 cos(omega T) q + q^2``
+=======  ==================  =================  ==============================
+
+The thesis rounds ``2 cos(0.02) = 1.9996`` to 2, which turns the sinusoid's internal
+model into a ramp's (DESIGN.md §5); :func:`round_significant` reproduces that only
+when asked (``[reference] round_digits``).
+
+Examples
+--------
+>>> internal_model("sine")[1]
+[1, -2*cos(T*omega), 1]
+>>> round_significant(1.99960, 4)
+2.0
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from symdesign.symbolic.symbols import A, T, omega
+
+__all__ = ["KINDS", "internal_model", "round_significant"]
+
+KINDS = ("step", "ramp", "sine")
+
+
+def internal_model(kind: str) -> tuple[list[sp.Expr], list[sp.Expr]]:
+    """``(Nr, Dr)`` of the reference ``kind``, ascending powers of ``q``."""
+    if kind == "step":
+        return [A], [sp.S.One, -sp.S.One]
+    if kind == "ramp":
+        return [sp.S.Zero, A * T], [sp.S.One, -2 * sp.S.One, sp.S.One]
+    if kind == "sine":
+        return [sp.S.Zero, A * sp.sin(omega * T)], [sp.S.One, -2 * sp.cos(omega * T), sp.S.One]
+    raise ValueError(f"reference kind {kind!r} is not one of {', '.join(KINDS)}")
+
+
+def round_significant(x: float, digits: int) -> float:
+    """``x`` rounded to ``digits`` significant digits (the thesis's printed precision)."""
+    return float(f"{float(x):.{digits}g}")

@@ -1,0 +1,95 @@
+"""Performance specifications to damping ratio, natural frequency and target polynomial.
+
+Settling time and overshoot (the thesis's eqs. 2.21, 2.22)::
+
+    zeta = sqrt(ln(PO)^2 / (ln(PO)^2 + pi^2))
+    wn   = -ln(PO sqrt(1 - zeta^2)) / (zeta Ts)
+
+Eq. (2.22) is a 5 % band formula, not the 2 % band the thesis states (DESIGN.md §2):
+it is reproduced as printed, and the settling time the design achieves is measured
+separately (:func:`symdesign.designs.tuning.step_metrics`).  The target is
+``s^2 + 2 zeta wn s + wn^2`` (eq. 2.20 misprints ``zeta wn s``).
+
+ITAE: :data:`ITAE_COEFFICIENTS` is the standard table of optimum step-response
+coefficients, orders 1–6, normalised to ``wn = 1``.  ``wn`` follows from
+``wn Ts = ITAE_NORMALIZED_SETTLING[order]`` (4 for order 1: four time constants;
+8 for order 2, as in the thesis).
+
+Examples
+--------
+>>> round(float(damping_ratio(0.05)), 6), round(float(natural_frequency(0.05, 0.01)), 3)
+(0.690107, 480.955)
+>>> itae_polynomial(2, 800)
+s**2 + 1120*s + 640000
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from symdesign.symbolic.symbols import PO, Ts, s
+
+__all__ = ["damping_ratio", "natural_frequency", "ITAE_COEFFICIENTS", "ITAE_NORMALIZED_SETTLING",
+           "itae_polynomial", "target_polynomial", "loop_specs"]
+
+R = sp.Rational
+
+#: Optimum ITAE coefficients for a step input, descending powers of s, wn = 1.
+ITAE_COEFFICIENTS: dict[int, tuple[sp.Rational, ...]] = {
+    1: (R(1), R(1)),
+    2: (R(1), R(14, 10), R(1)),
+    3: (R(1), R(175, 100), R(215, 100), R(1)),
+    4: (R(1), R(21, 10), R(34, 10), R(27, 10), R(1)),
+    5: (R(1), R(28, 10), R(5), R(55, 10), R(34, 10), R(1)),
+    6: (R(1), R(325, 100), R(660, 100), R(860, 100), R(745, 100), R(395, 100), R(1)),
+}
+
+#: ``wn Ts`` used to set ``wn`` from a settling time, by order (thesis conventions).
+ITAE_NORMALIZED_SETTLING: dict[int, int] = {1: 4, 2: 8}
+
+
+def damping_ratio(po: sp.Expr = PO) -> sp.Expr:
+    """Damping ratio of a 2nd-order loop with overshoot ``po`` (a fraction)."""
+    return sp.sqrt(sp.log(po) ** 2 / (sp.log(po) ** 2 + sp.pi**2))
+
+
+def natural_frequency(po: sp.Expr = PO, ts: sp.Expr = Ts) -> sp.Expr:
+    """Natural frequency from overshoot ``po`` and settling time ``ts`` (eq. 2.22)."""
+    zeta = damping_ratio(po)
+    return -sp.log(po * sp.sqrt(1 - zeta**2)) / (zeta * ts)
+
+
+def itae_polynomial(order: int, wn: sp.Expr, var: sp.Symbol = s) -> sp.Expr:
+    """The ITAE-optimal characteristic polynomial of ``order`` (1–6) at ``wn``."""
+    if order not in ITAE_COEFFICIENTS:
+        raise ValueError(f"ITAE order {order} is not tabulated; orders 1 to 6 are")
+    coeffs = ITAE_COEFFICIENTS[order]
+    return sp.expand(sum(c * wn ** k * var ** (order - k) for k, c in enumerate(coeffs)))
+
+
+def target_polynomial(loop: str, zeta: sp.Expr | None, wn: sp.Expr) -> sp.Expr:
+    """The placed characteristic polynomial: ``s + wn`` (velocity loop) or
+    ``s^2 + 2 zeta wn s + wn^2`` (position loop; ITAE has ``zeta = 0.7``)."""
+    if loop == "velocity":
+        return s + wn
+    return s**2 + 2 * zeta * wn * s + wn**2
+
+
+def loop_specs(loop: str, method: str) -> tuple[sp.Expr | None, sp.Expr, sp.Expr]:
+    """``(zeta, wn, target polynomial in s)`` of the pole placement of ``loop``.
+
+    The velocity loop is first order: ``s + wn`` with ``wn = 4/Ts`` for both methods
+    (four time constants to 2 %, and the ITAE first-order prototype), so it has no
+    damping ratio (``None``).  For ITAE, ``zeta`` is half the tabulated ``1.4``.
+    """
+    if loop == "velocity":
+        zeta, wn = None, ITAE_NORMALIZED_SETTLING[1] / Ts
+    elif loop != "position":
+        raise ValueError(f"loop {loop!r} is not 'velocity' or 'position'")
+    elif method == "settling":
+        zeta, wn = damping_ratio(PO), natural_frequency(PO, Ts)
+    elif method == "itae":
+        zeta, wn = ITAE_COEFFICIENTS[2][1] / 2, ITAE_NORMALIZED_SETTLING[2] / Ts
+    else:
+        raise ValueError(f"method {method!r} is not 'settling' or 'itae'")
+    return zeta, wn, target_polynomial(loop, zeta, wn)

@@ -1,0 +1,716 @@
+"""Numeric twin: the same design, computed independently with python-control and numpy.
+
+The symbolic path derives every quantity of a design in closed form and then
+substitutes numbers.  This module computes the same quantities the ordinary
+numeric way -- pole placement with :func:`control.acker`, an augmented state
+space of the closed loop converted with :func:`control.ss2tf`, zero-order-hold
+discretization with :func:`control.sample_system`, and Diophantine equations
+solved through a Sylvester (convolution) matrix with numpy -- so that the two
+results can be compared.  It shares nothing with the symbolic path except the
+parsed configuration (:mod:`symdesign.config`) and the error types
+(:mod:`symdesign.errors`); in particular it never imports SymPy.
+
+Conventions (DESIGN.md sections 2-6):
+
+* continuous polynomials in ``s`` are lists in *descending* powers of ``s``;
+* discrete polynomials in ``q = z^-1`` are lists in *ascending* powers of ``q``
+  (the ``q^0`` coefficient first).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import control
+import numpy as np
+
+from symdesign.config import LUGRE_VELOCITY_LOOP, Config, DesignOptions, Plant, Reference
+from symdesign.errors import ConfigError, DegreeError, NotCoprimeError, UnplaceableLoopError
+
+__all__ = ["numeric_design"]
+
+#: Relative distance below which two roots count as one common root.
+_COMMON_ROOT_RTOL = 1e-8
+#: Relative size below which a leading numerator coefficient is round-off.
+_LEADING_RTOL = 1e-9
+
+
+# --------------------------------------------------------------------------- specs
+def _spec(design: DesignOptions) -> tuple[float | None, float]:
+    """Damping ratio and natural frequency from the specification.
+
+    Parameters
+    ----------
+    design : DesignOptions
+        Loop, method (``"settling"`` or ``"itae"``), settling time ``Ts`` and
+        percent overshoot.
+
+    Returns
+    -------
+    zeta : float or None
+        ``None`` for the (first-order) velocity loop.  Position loop:
+        ``sqrt(ln(PO)^2 / (ln(PO)^2 + pi^2))`` for ``"settling"``, ``0.7`` for
+        ``"itae"``.
+    wn : float
+        Velocity loop: ``4/Ts`` (both methods).  Position loop:
+        ``-ln(PO sqrt(1 - zeta^2)) / (zeta Ts)`` for ``"settling"``, ``8/Ts`` for
+        ``"itae"``.
+    """
+    Ts = design.settling_time
+    if design.loop == "velocity":
+        return None, 4.0 / Ts
+    if design.method == "itae":
+        return 0.7, 8.0 / Ts
+    po = design.overshoot / 100.0
+    lp2 = math.log(po) ** 2
+    zeta = math.sqrt(lp2 / (lp2 + math.pi ** 2))
+    wn = -math.log(po * math.sqrt(1.0 - zeta ** 2)) / (zeta * Ts)
+    return zeta, wn
+
+
+def _target_den(loop: str, zeta: float | None, wn: float) -> np.ndarray:
+    """Target characteristic polynomial, descending powers of ``s``.
+
+    Parameters
+    ----------
+    loop : {"velocity", "position"}
+    zeta : float or None
+        Damping ratio (unused for the velocity loop).
+    wn : float
+        Natural frequency (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[1, wn]`` (velocity) or ``[1, 2 zeta wn, wn^2]`` (position).
+    """
+    if loop == "velocity":
+        return np.array([1.0, wn])
+    assert zeta is not None
+    return np.array([1.0, 2.0 * zeta * wn, wn ** 2])
+
+
+# --------------------------------------------------------------------------- models
+def _design_damping(plant: Plant, design: DesignOptions) -> float:
+    """Linear damping ``Fm`` of the design model at ``v = 0``.
+
+    Parameters
+    ----------
+    plant : Plant
+    design : DesignOptions
+
+    Returns
+    -------
+    float
+        ``Fv`` for friction ``"omit"``, ``Fc lam + Fv`` for ``"tanh"``.
+    """
+    if design.friction == "tanh":
+        return plant.Fc * design.lam + plant.Fv
+    return plant.Fv
+
+
+def _plant_matrices(loop: str, J: float, F: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """State-space matrices of the linear plant ``J q'' + F q' = u``.
+
+    Parameters
+    ----------
+    loop : {"velocity", "position"}
+        Velocity loop: state ``v``.  Position loop: states ``(q, v)``.
+    J : float
+        Inertia.
+    F : float
+        Linear damping.
+
+    Returns
+    -------
+    A, B, C : numpy.ndarray
+        ``A = [[-F/J]], B = [[1/J]], C = [[1]]`` or
+        ``A = [[0, 1], [0, -F/J]], B = [[0], [1/J]], C = [[1, 0]]``.
+    """
+    if loop == "velocity":
+        return np.array([[-F / J]]), np.array([[1.0 / J]]), np.array([[1.0]])
+    A = np.array([[0.0, 1.0], [0.0, -F / J]])
+    B = np.array([[0.0], [1.0 / J]])
+    C = np.array([[1.0, 0.0]])
+    return A, B, C
+
+
+def _lugre_field(plant: Plant):
+    """LuGre's ``x' = f(x, u)``, ``x = (q, v, z)``, in plain floats.
+
+    ``z' = v - sigma0 |v| z / g(v)`` with ``g(v) = Fc + (Fs - Fc) exp(-(v/vs)^2)``;
+    ``g = Fc`` when the true plant gives no ``Fs``, ``vs`` (they do not enter the
+    linearization at rest).
+    """
+    J, Fc, Fv = plant.J, plant.Fc, plant.Fv
+    s0, s1 = float(plant.sigma0), float(plant.sigma1)
+
+    def g(v: float) -> float:
+        if plant.Fs is None or plant.vs is None:
+            return Fc
+        return Fc + (plant.Fs - Fc) * math.exp(-((v / plant.vs) ** 2))
+
+    def f(x: np.ndarray, u: float) -> np.ndarray:
+        q, v, z = x
+        zdot = v - s0 * abs(v) * z / g(v)
+        return np.array([v, (u - s0 * z - s1 * zdot - Fv * v) / J, zdot])
+    return f
+
+
+def _lugre_matrices(loop: str, plant: Plant) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The LuGre design model: a numeric Jacobian at rest, restricted to ``z = q``.
+
+    Central differences of :func:`_lugre_field` at ``x = 0, u = 0``, one coordinate at a
+    time.  Along each such line ``|v| z`` is zero, so the field is linear there and the
+    differences are exact up to rounding (the kink of ``|v|`` is never crossed with a
+    non-zero ``z``).  Rows ``q`` and ``z`` of ``(A, B)`` agree (``q - z`` is a
+    constant of the linear motion); on the invariant subspace ``z = q`` the model in
+    ``(q, v)`` is ``x3 = M x2`` with ``M = [[1, 0], [0, 1], [1, 0]]``:
+    ``A2 = M^+ A3 M``, ``B2 = M^+ B3``.
+
+    Raises
+    ------
+    UnplaceableLoopError
+        For the velocity loop (its integrator cancels the plant's zero at ``s = 0``).
+    """
+    if loop == "velocity":
+        raise UnplaceableLoopError(LUGRE_VELOCITY_LOOP)
+    f = _lugre_field(plant)
+    x0 = np.zeros(3)
+    h = 1e-3
+    A3 = np.zeros((3, 3))
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = h
+        A3[:, i] = (f(x0 + e, 0.0) - f(x0 - e, 0.0)) / (2 * h)
+    B3 = ((f(x0, h) - f(x0, -h)) / (2 * h)).reshape(3, 1)
+    M = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    if not (np.allclose(A3[0], A3[2], rtol=1e-12, atol=0) and B3[0, 0] == B3[2, 0]):
+        raise ArithmeticError("q - z is not a constant of the LuGre linearization")  # pragma: no cover
+    Mp = np.linalg.pinv(M)
+    return Mp @ A3 @ M, Mp @ B3, np.array([[1.0, 0.0]])
+
+
+def _state_gains(A: np.ndarray, B: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """State-feedback gain row ``K`` with ``eig(A - B K)`` = roots of ``target``.
+
+    Uses Ackermann's formula (:func:`control.acker`), which, unlike
+    :func:`control.place`, accepts repeated poles.
+
+    Parameters
+    ----------
+    A, B : numpy.ndarray
+        Single-input state-space matrices.
+    target : numpy.ndarray
+        Desired characteristic polynomial, descending powers of ``s``.
+
+    Returns
+    -------
+    numpy.ndarray
+        1-D gain vector, one entry per state (state order of ``A``).
+    """
+    poles = np.roots(target)
+    return np.asarray(control.acker(A, B, poles), dtype=float).ravel()
+
+
+def _closed_loop(loop: str, A: np.ndarray, B: np.ndarray, K: np.ndarray,
+                 Pv: float, Pp: float | None) -> control.StateSpace:
+    """Augmented state space of the inner loop, from its command to its output.
+
+    Velocity loop (states ``v, w``): ``u = w - K v``, ``w' = Pv (rv - v)``,
+    input ``rv``, output ``v``.  Position loop (states ``q, v, w``):
+    ``u = w - K2 q - K1 v``, ``w' = Pv (rv - v)``, ``rv = Pp (rp - q)``, input
+    ``rp``, output ``q``.
+
+    Parameters
+    ----------
+    loop : {"velocity", "position"}
+    A, B : numpy.ndarray
+        Plant matrices that form the loop (design model, or viscous-only part).
+    K : numpy.ndarray
+        State-feedback gains (computed on the design model).
+    Pv : float
+        Integral gain of the velocity loop.
+    Pp : float or None
+        Proportional gain of the position loop (position loop only).
+
+    Returns
+    -------
+    control.StateSpace
+        Continuous closed loop with one input and one output.
+    """
+    n = A.shape[0]
+    cv = np.zeros((1, n))
+    cv[0, n - 1] = 1.0                      # velocity is the last plant state
+    Acl = np.zeros((n + 1, n + 1))
+    Acl[:n, :n] = A - B @ K.reshape(1, n)
+    Acl[:n, n:] = B
+    Bcl = np.zeros((n + 1, 1))
+    Ccl = np.zeros((1, n + 1))
+    if loop == "velocity":
+        Acl[n, :n] = -Pv * cv
+        Bcl[n, 0] = Pv
+        Ccl[0, :n] = cv
+    else:
+        assert Pp is not None
+        cq = np.zeros((1, n))
+        cq[0, 0] = 1.0
+        Acl[n, :n] = -Pv * cv - Pv * Pp * cq
+        Bcl[n, 0] = Pv * Pp
+        Ccl[0, :n] = cq
+    return control.ss(Acl, Bcl, Ccl, np.zeros((1, 1)))
+
+
+def _tf_arrays(sys: control.StateSpace) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of a SISO state space, descending powers.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+
+    Returns
+    -------
+    num, den : numpy.ndarray
+        As returned by :func:`control.ss2tf`, scaled so that ``den`` is monic.
+    """
+    tf = control.ss2tf(sys)
+    num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
+    den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
+    return num / den[0], den / den[0]
+
+
+def _strip_leading(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Drop round-off leading coefficients of a continuous numerator.
+
+    A coefficient ``c_k`` of ``s^k`` is compared on the frequency scale of the
+    loop: with ``rho`` the largest pole magnitude, ``|c_k| rho^k`` is round-off
+    when it is below ``1e-9`` times the largest ``|c_j| rho^j``.  This is
+    invariant under time scaling, unlike an absolute threshold.
+
+    Parameters
+    ----------
+    num : numpy.ndarray
+        Numerator, descending powers of ``s``.
+    den : numpy.ndarray
+        Denominator, descending powers of ``s``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The numerator without its negligible leading coefficients (at least one
+        coefficient is kept).
+    """
+    rho = max(float(np.max(np.abs(np.roots(den)))) if len(den) > 1 else 1.0, 1e-300)
+    deg = len(num) - 1
+    weighted = np.array([abs(c) * rho ** (deg - i) for i, c in enumerate(num)])
+    scale = float(np.max(weighted)) if weighted.size else 0.0
+    i = 0
+    while i < len(num) - 1 and weighted[i] <= _LEADING_RTOL * scale:
+        i += 1
+    return num[i:]
+
+
+def _zoh_q(sys: control.StateSpace, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretization as polynomials in ``q = z^-1``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous, strictly proper SISO system of order ``n``.
+    T : float
+        Sample time.
+
+    Returns
+    -------
+    Np, Dp : numpy.ndarray
+        Ascending powers of ``q``, both of length ``n + 1``, ``Dp[0] = 1`` and
+        ``Np[0] = 0`` exactly.
+    """
+    n = sys.nstates
+    sysd = control.sample_system(sys, T, method="zoh")
+    Ad, Bd, Cd = (np.asarray(M, dtype=float) for M in (sysd.A, sysd.B, sysd.C))
+    # Dp = det(I - q Ad): the characteristic polynomial of Ad, coefficients from its
+    # eigenvalues.  Np from the Markov parameters h_k = C Ad^(k-1) Bd, n_k =
+    # sum_j d_j h_(k-j): converting the sampled state space with ss2tf would form
+    # Np as a difference of two characteristic polynomials, which cancels when T
+    # is short against the poles.
+    Dp = np.real(np.poly(np.linalg.eigvals(Ad)))
+    h, x = [], Bd
+    for _ in range(n):
+        h.append(float((Cd @ x)[0, 0]))
+        x = Ad @ x
+    Np = np.zeros(n + 1)
+    for k in range(1, n + 1):
+        Np[k] = sum(Dp[j] * h[k - 1 - j] for j in range(k))
+    Dp[0] = 1.0
+    return Np, Dp
+
+
+# --------------------------------------------------------------------------- reference
+def _reference_q(ref: Reference, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """q-transform ``Nr/Dr`` of the reference samples ``r_k = r(kT)``.
+
+    Parameters
+    ----------
+    ref : Reference
+        ``step`` ``A``, ``ramp`` ``A t`` or ``sine`` ``A sin(omega t)``; with
+        ``round_digits = d`` every coefficient is rounded to ``d`` significant
+        digits (``float(f"{x:.{d}g}")``), as the thesis does.
+    T : float
+        Sample time.
+
+    Returns
+    -------
+    Nr, Dr : numpy.ndarray
+        Ascending powers of ``q``.
+    """
+    if ref.kind == "step":
+        Nr, Dr = [ref.amplitude], [1.0, -1.0]
+    elif ref.kind == "ramp":
+        Nr, Dr = [0.0, ref.amplitude * T], [1.0, -2.0, 1.0]
+    else:
+        wT = ref.omega * T
+        Nr, Dr = [0.0, ref.amplitude * math.sin(wT)], [1.0, -2.0 * math.cos(wT), 1.0]
+    d = ref.round_digits
+    if d is not None:
+        Nr = [float(f"{x:.{d}g}") for x in Nr]
+        Dr = [float(f"{x:.{d}g}") for x in Dr]
+    return np.array(Nr, dtype=float), np.array(Dr, dtype=float)
+
+
+# --------------------------------------------------------------------------- Diophantine
+def _degree(p: np.ndarray) -> int:
+    """Degree of a polynomial given in ascending powers (trailing zeros ignored).
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+        Coefficients, ascending powers.
+
+    Returns
+    -------
+    int
+        Index of the last non-zero coefficient (0 for the zero polynomial).
+    """
+    nz = np.flatnonzero(np.asarray(p))
+    return int(nz[-1]) if nz.size else 0
+
+
+def _convolution_matrix(p: np.ndarray, ncols: int, nrows: int) -> np.ndarray:
+    """Matrix ``M`` with ``M @ x`` = coefficients of ``p * x`` (ascending powers).
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+        Polynomial, ascending powers.
+    ncols : int
+        Number of coefficients of the unknown ``x`` (its degree + 1).
+    nrows : int
+        Number of product coefficients kept (rows); must cover ``deg p + ncols - 1``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``nrows x ncols`` Toeplitz block.
+    """
+    M = np.zeros((nrows, ncols))
+    for j in range(ncols):
+        seg = p[: max(0, min(len(p), nrows - j))]
+        M[j:j + len(seg), j] = seg
+    return M
+
+
+def _sylvester(a: np.ndarray, b: np.ndarray, deg_x: int, deg_y: int) -> np.ndarray:
+    """Sylvester matrix of ``a x + b y``, unknowns ``x`` then ``y`` (ascending).
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Known polynomials, ascending powers.
+    deg_x, deg_y : int
+        Degrees of the unknowns ``x`` and ``y``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(max(deg a + deg_x, deg b + deg_y) + 1) x (deg_x + deg_y + 2)`` matrix.
+    """
+    a = np.asarray(a, dtype=float)[: _degree(a) + 1]
+    b = np.asarray(b, dtype=float)[: _degree(b) + 1]
+    nrows = max(len(a) - 1 + deg_x, len(b) - 1 + deg_y) + 1
+    return np.hstack([_convolution_matrix(a, deg_x + 1, nrows),
+                      _convolution_matrix(b, deg_y + 1, nrows)])
+
+
+def _roots_q(p: np.ndarray) -> np.ndarray:
+    """Roots in ``q`` of a polynomial given in ascending powers of ``q``.
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex roots (``numpy.roots`` of the reversed coefficients).
+    """
+    p = np.asarray(p, dtype=float)[: _degree(p) + 1]
+    return np.roots(p[::-1]) if len(p) > 1 else np.array([], dtype=complex)
+
+
+def _common_root(a: np.ndarray, b: np.ndarray, rtol: float = _COMMON_ROOT_RTOL) -> complex | None:
+    """A root shared by two polynomials, or ``None`` if they are coprime.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Polynomials, ascending powers of ``q``.
+    rtol : float
+        Two roots are one when ``|ra - rb| <= rtol * max(1, |ra|, |rb|)``.
+
+    Returns
+    -------
+    complex or None
+        The closest pair's root (the root of ``a``), when within tolerance.
+    """
+    ra, rb = _roots_q(a), _roots_q(b)
+    best: tuple[float, complex] | None = None
+    for x in ra:
+        for y in rb:
+            rel = abs(x - y) / max(1.0, abs(x), abs(y))
+            if rel <= rtol and (best is None or rel < best[0]):
+                best = (rel, complex(x))
+    return None if best is None else best[1]
+
+
+def _format_root(r: complex) -> str:
+    """Text of a root, real when its imaginary part is negligible.
+
+    Parameters
+    ----------
+    r : complex
+
+    Returns
+    -------
+    str
+        For example ``"1"`` or ``"0.5+0.2j"``.
+    """
+    if abs(r.imag) <= 1e-9 * max(1.0, abs(r)):
+        return f"{r.real:.6g}"
+    return f"{r.real:.6g}{r.imag:+.6g}j"
+
+
+def _solve_diophantine(a: np.ndarray, b: np.ndarray, degrees: tuple[int, int] | None,
+                       names: tuple[str, str, str, str]) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``a x + b y = 1`` for polynomials ``x``, ``y`` (ascending powers of ``q``).
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Known polynomials, ascending powers.
+    degrees : tuple of int or None
+        ``(deg x, deg y)``; ``None`` for the minimal degrees
+        ``(deg b - 1, deg a - 1)``.
+    names : tuple of str
+        Names of ``a, b, x, y`` for error messages, e.g. ``("Np", "Dr", "N1", "Q1")``.
+
+    Returns
+    -------
+    x, y : numpy.ndarray
+        Coefficients, ascending powers, of lengths ``deg x + 1`` and ``deg y + 1``.
+        The unique solution for a square system, the minimum-norm one when there
+        are more unknowns than equations.
+
+    Raises
+    ------
+    NotCoprimeError
+        ``a`` and ``b`` share a root, so no solution exists.
+    DegreeError
+        The degrees give a system of rank below its number of equations.
+    """
+    na, nb, nx, ny = names
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    da, db = _degree(a), _degree(b)
+    min_x, min_y = max(db - 1, 0), max(da - 1, 0)
+    dx, dy = (min_x, min_y) if degrees is None else degrees
+    root = _common_root(a, b)
+    if root is not None:
+        raise NotCoprimeError(
+            f"{na} and {nb} share the root q={_format_root(root)}; "
+            f"{na} {nx} + {nb} {ny} = 1 has no solution for any degrees. "
+            f"Change the design (gains, sample time or reference) so that {na} and {nb} "
+            "have no common root.")
+    S = _sylvester(a, b, dx, dy)
+    neq, nunk = S.shape
+    rhs = np.zeros(neq)
+    rhs[0] = 1.0
+    rank = int(np.linalg.matrix_rank(S))
+    if rank < neq:
+        raise DegreeError(
+            f"deg {nx} = {dx}, deg {ny} = {dy} give {neq} equations in {nunk} unknowns "
+            f"(rank {rank}) for {na} {nx} + {nb} {ny} = 1, which have no solution; "
+            f"the minimal degrees are deg {nx} = {min_x}, deg {ny} = {min_y} "
+            f"(deg {nx} < deg {nb} = {db}, deg {ny} < deg {na} = {da}), "
+            "or raise both degrees together.")
+    if neq == nunk:
+        sol = np.linalg.solve(S, rhs)
+    else:
+        sol = np.linalg.lstsq(S, rhs, rcond=None)[0]
+    return sol[: dx + 1], sol[dx + 1:]
+
+
+# --------------------------------------------------------------------------- public
+def _floats(x: Any) -> list[float]:
+    """Plain list of Python floats.
+
+    Parameters
+    ----------
+    x : array_like
+
+    Returns
+    -------
+    list of float
+    """
+    return [float(v) for v in np.asarray(x, dtype=float).ravel()]
+
+
+def numeric_design(cfg: Config) -> dict:
+    """Compute a design numerically, independently of the symbolic derivation.
+
+    Gains come from :func:`control.acker` on the linearized design model (for
+    ``friction = "lugre"`` a finite-difference Jacobian of LuGre at rest restricted to
+    ``z = q``, :func:`_lugre_matrices`), the
+    inner closed loop from an augmented state space converted with
+    :func:`control.ss2tf`, its zero-order-hold model from
+    :func:`control.sample_system`, and the deadbeat polynomials from Sylvester
+    matrices solved with numpy.
+
+    Parameters
+    ----------
+    cfg : Config
+        A validated configuration with explicit gains: ``cfg.design.Pv`` always,
+        ``cfg.design.Pp`` for the position loop (resolve automatic gains first and
+        pass them with :meth:`Config.with_gains`).
+
+    Returns
+    -------
+    dict
+        Plain data (floats, lists, bools, ``None``) with the keys
+
+        ``zeta``, ``wn``
+            Damping ratio (``None`` for the velocity loop) and natural frequency.
+        ``K``
+            State-feedback gains: ``[K]`` (velocity) or ``[K1, K2]`` (position;
+            ``K1`` on ``v``, ``K2`` on ``q``).
+        ``Pv``, ``Pp``
+            The loop gains (``Pp`` is ``None`` for the velocity loop).
+        ``target``
+            ``{"den": [...]}``, target characteristic polynomial, descending ``s``.
+        ``Tf``
+            ``{"num": [...], "den": [...]}``, inner closed loop from its command to
+            its output, descending ``s``, ``den`` monic.  Formed on the design
+            model, or with ``deadbeat_model = "viscous"`` on the viscous-only
+            plant with the design-model gains.
+        ``Np``, ``Dp``
+            ZOH model of ``Tf`` in ``q = z^-1``, ascending powers, ``Dp[0] = 1``.
+        ``Nr``, ``Dr``
+            q-transform of the reference samples, ascending powers.
+        ``N1``, ``Q1``, ``N2``, ``Dc``
+            Deadbeat solutions of ``Np N1 + Dr Q1 = 1`` and
+            ``Np N2 + Dp Dc = 1`` (ascending powers); ``None`` for
+            ``controller = "pole_placement"``.
+        ``controllable``, ``observable``
+            Rank tests on the linearized design model.
+        ``T``
+            The sample time.
+
+    Raises
+    ------
+    ConfigError
+        ``Pv`` (or ``Pp`` for the position loop) is not set.
+    NotCoprimeError
+        ``Np`` shares a root with ``Dr`` or ``Dp``.
+    DegreeError
+        Requested Diophantine degrees admit no solution.
+
+    Examples
+    --------
+    The thesis's velocity loop (``tanh`` model, ``Pv = 50.975``, unit step):
+
+    >>> from symdesign.config import config_from_dict
+    >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+    ...                         "design": {"loop": "velocity", "Pv": 50.975}})
+    >>> out = numeric_design(cfg)
+    >>> out["wn"], round(out["K"][0], 4)
+    (400.0, 0.3424)
+    >>> [round(c, 1) for c in out["Tf"]["den"]], round(out["Tf"]["num"][0], 1)
+    ([1.0, 400.0, 22163.0], 22163.0)
+    >>> [round(c, 5) for c in out["Np"]], [round(c, 6) for c in out["Dp"]]
+    ([0.0, 0.3663, 0.10186], [1.0, -0.550152, 0.018316])
+    >>> [round(c, 6) for c in out["N1"]], [round(c, 6) for c in out["Q1"]]
+    ([2.136004], [1.0, 0.217583])
+    >>> [round(c, 6) for c in out["N2"]], [round(c, 6) for c in out["Dc"]]
+    ([0.978857, -0.03445], [1.0, 0.191597])
+    """
+    d, p = cfg.design, cfg.plant
+    if d.Pv is None or (d.loop == "position" and d.Pp is None):
+        missing = "Pv" if d.Pv is None else "Pp"
+        raise ConfigError(
+            f"the numeric twin needs explicit gains: design.{missing} is not set; "
+            "resolve the automatic gains first and pass them with cfg.with_gains(Pv=..., Pp=...)")
+    Pv = float(d.Pv)
+    Pp = float(d.Pp) if d.loop == "position" else None
+    T = float(d.sample_time)
+
+    zeta, wn = _spec(d)
+    target = _target_den(d.loop, zeta, wn)
+
+    if d.friction == "lugre":
+        A, B, C = _lugre_matrices(d.loop, p)
+    else:
+        A, B, C = _plant_matrices(d.loop, p.J, _design_damping(p, d))
+    K = _state_gains(A, B, target)
+    controllable = bool(np.linalg.matrix_rank(control.ctrb(A, B)) == A.shape[0])
+    observable = bool(np.linalg.matrix_rank(control.obsv(A, C)) == A.shape[0])
+
+    if d.deadbeat_model == "design":
+        A_loop, B_loop = A, B
+    else:
+        A_loop, B_loop, _ = _plant_matrices(d.loop, p.J, p.Fv)
+    cl = _closed_loop(d.loop, A_loop, B_loop, K, Pv, Pp)
+    num, den = _tf_arrays(cl)
+    num = _strip_leading(num, den)
+
+    Np, Dp = _zoh_q(cl, T)
+    Nr, Dr = _reference_q(cfg.reference, T)
+
+    if d.controller == "deadbeat":
+        N1, Q1 = _solve_diophantine(Np, Dr, d.tracking_degrees, ("Np", "Dr", "N1", "Q1"))
+        N2, Dc = _solve_diophantine(Np, Dp, d.feedback_degrees, ("Np", "Dp", "N2", "Dc"))
+        dioph: dict[str, Any] = {"N1": _floats(N1), "Q1": _floats(Q1),
+                                 "N2": _floats(N2), "Dc": _floats(Dc)}
+    else:
+        dioph = {"N1": None, "Q1": None, "N2": None, "Dc": None}
+
+    # Gains in the documented order: velocity [K]; position [K1 (on v), K2 (on q)].
+    gains = [float(K[0])] if d.loop == "velocity" else [float(K[1]), float(K[0])]
+
+    return {
+        "zeta": None if zeta is None else float(zeta),
+        "wn": float(wn),
+        "K": gains,
+        "Pv": Pv,
+        "Pp": Pp,
+        "target": {"den": _floats(target)},
+        "Tf": {"num": _floats(num), "den": _floats(den)},
+        "Np": _floats(Np),
+        "Dp": _floats(Dp),
+        "Nr": _floats(Nr),
+        "Dr": _floats(Dr),
+        **dioph,
+        "controllable": controllable,
+        "observable": observable,
+        "T": T,
+    }

@@ -1,0 +1,1 @@
+"""Verification: the symbolic design against the numeric twin, and generated code against the twin's law."""
