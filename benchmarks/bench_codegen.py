@@ -133,7 +133,6 @@ def _worker(config: str, overrides: list[str], out: str) -> None:
     """One fresh process: import, then time ``generate()`` (prints one JSON line)."""
     t0 = time.perf_counter()
     import symdesign.codegen.generate as cg
-
     from symdesign import load_config
     from symdesign.symbolic import derivation
     imported = time.perf_counter() - t0
@@ -374,7 +373,6 @@ def bench_controller(label: str, folder: Path, name: str, cfg, n: int, repeat: i
 # ===================================================================== regeneration
 def bench_regeneration(repeat: int, cold_repeat: int, env: dict) -> dict:
     import symdesign.codegen.generate as cg
-
     from symdesign import load_config
     from symdesign.symbolic import derivation
     out: dict[str, dict] = {}
@@ -544,7 +542,6 @@ def main(argv: list[str] | None = None) -> int:
             env[var] = os.environ[var] = str(args.blas_threads)
 
     import symdesign.codegen.generate as cg
-
     from symdesign import load_config
     results = {"date": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
                "machine": machine_info(), "load_before": _loadavg(), "controllers": []}

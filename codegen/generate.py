@@ -29,7 +29,6 @@ from typing import Any
 
 from symdesign.codegen.render import LANGUAGES, render_files, write_files
 from symdesign.codegen.spec import check_name, controller_spec, spec_hash
-
 from symdesign.config import Config, load_config
 from symdesign.errors import ConfigError
 

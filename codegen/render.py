@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
+
 from symdesign.codegen.printing import (
     compensation_fields,
     compensation_terms,
@@ -36,7 +37,6 @@ from symdesign.codegen.printing import (
     outer_terms,
 )
 from symdesign.codegen.spec import spec_hash
-
 from symdesign.errors import ConfigError
 
 __all__ = ["LANGUAGES", "environment", "render_files", "write_atomic", "write_files"]

@@ -18,11 +18,14 @@ Examples
 from __future__ import annotations
 
 import math
+import os
+import stat
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from symdesign.config.checks import choice, number, positive, shown
 from symdesign.config.schema import (
     TABLES,
     VALID_KEYS,
@@ -75,25 +78,66 @@ def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -
     ParameterError
         A value is out of its valid range.
     """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"configuration file {str(p)!r} does not exist; "
-                          "pass the path of a TOML file such as examples/velocity_settling.toml") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read configuration file {str(p)!r}: {exc}") from None
+    text, p = _read_text(path, "configuration file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{str(p)!r} is not valid TOML: {exc}") from None
+    if isinstance(overrides, (str, bytes)) or not isinstance(overrides, (list, tuple)):
+        raise ConfigError(f"overrides = {shown(overrides)} must be a list of 'table.key=value' "
+                          "strings (for example ['design.Pv=60'])")
     for item in overrides:
         apply_override(data, item)
     return config_from_dict(data)
 
 
+#: The largest configuration file read (a configuration is a few hundred bytes).
+MAX_CONFIG_BYTES = 1 << 20
+
+
+def _read_text(path: Any, what: str) -> tuple[str, Path]:
+    """The UTF-8 text of the regular file ``path`` (at most :data:`MAX_CONFIG_BYTES`), or
+    :class:`ConfigError` saying why it cannot be read.
+
+    Only regular files are opened: a FIFO would block, a device (``/proc/self/mem``,
+    ``/dev/zero``) would fail or never end.
+    """
+    if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(f"{what} path = {shown(path)} must be a str or os.PathLike naming a TOML file")
+    p = Path(path)
+    if str(p) in ("", "."):
+        raise ConfigError(f"{what} path is empty; give the path of a TOML file")
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise ConfigError(f"{what} {str(p)!r} does not exist; pass the path of a TOML file "
+                          "such as examples/velocity_settling.toml") from None
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise ConfigError(f"cannot read {what} {str(p)!r}: {reason}") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise ConfigError(f"{what} {str(p)!r} is {kind}; give the path of a TOML file")
+    if st.st_size > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{what} {str(p)!r} has {st.st_size} bytes, more than the "
+                          f"{MAX_CONFIG_BYTES} a configuration may have")
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_CONFIG_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what} {str(p)!r}: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8"), p
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{what} {str(p)!r} is not UTF-8 text (byte {exc.start}); save it as "
+                          "UTF-8") from None
+
+
 def apply_override(data: dict[str, Any], item: str) -> None:
     """Apply one ``table.key=value`` override to raw configuration data, in place."""
+    if not isinstance(item, str):
+        raise ConfigError(f"override {shown(item)} is not a string of the form table.key=value "
+                          "(for example design.Pv=60)")
     if "=" not in item or "." not in item.split("=", 1)[0]:
         raise ConfigError(f"override {item!r} is not of the form table.key=value "
                           "(for example design.Pv=60)")
@@ -104,18 +148,29 @@ def apply_override(data: dict[str, Any], item: str) -> None:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
+    if not table or not key:
+        raise ConfigError(f"override {item!r} is not of the form table.key=value "
+                          "(for example design.Pv=60)")
     tbl = data.setdefault(table, {})
     if not isinstance(tbl, dict):
-        raise ConfigError(f"override {item!r}: {table!r} is not a table")
+        raise ConfigError(f"override {item!r}: [{table}] in the file is not a table")
     tbl[key] = value
 
 
 def config_from_dict(data: Mapping[str, Any]) -> Config:
     """Validate raw configuration data (as read from TOML) into a :class:`Config`."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"configuration data = {shown(data)} must be a mapping of tables, "
+                          "such as {'plant': {...}, 'design': {...}}")
     for table in data:
         if table not in TABLES:
             raise ConfigError(f"unknown table [{table}]; valid tables are "
                               + ", ".join(f"[{t}]" for t in TABLES))
+    for table, values in data.items():
+        if not isinstance(values, Mapping):
+            form = "an array of tables [[...]]" if isinstance(values, list) else type(values).__name__
+            raise ConfigError(f"[{table}] must be a table of keys (for example [{table}] with "
+                              f"one key = value per line), not {form} = {shown(values)}")
     raw = {name: dict(data.get(name, {})) for name in TABLES}
     for name, values in raw.items():
         for key in values:
@@ -135,37 +190,14 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
                   compensation=compensation)
 
 
-def _number(table: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{table}.{key} = {value!r} is not a number")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ParameterError(f"{table}.{key} = {value!r} is not finite; give a finite number")
-    return v
-
-
-def _choice(table: str, key: str, value: Any, valid: tuple[str, ...]) -> str:
-    if value not in valid:
-        raise ConfigError(f"{table}.{key} = {value!r} is not valid; choose one of "
-                          + ", ".join(repr(v) for v in valid))
-    return value
-
-
-def _positive(table: str, key: str, value: Any, what: str = "") -> float:
-    v = _number(table, key, value)
-    if v <= 0:
-        raise ParameterError(f"{table}.{key} = {value!r} must be > 0{what}")
-    return v
-
-
 def _plant(values: dict[str, Any], friction: Any = None) -> Plant:
     for key in ("J", "Fc", "Fv"):
         if key not in values:
             raise ConfigError(f"plant.{key} is missing; [plant] needs J (> 0), Fc (>= 0) and Fv (>= 0)")
-    J = _positive("plant", "J", values["J"], " (the inertia)")
+    J = positive("plant", "J", values["J"], " (the inertia)")
     out = {"J": J}
     for key in ("Fc", "Fv"):
-        v = _number("plant", key, values[key])
+        v = number("plant", key, values[key])
         if v < 0:
             raise ParameterError(f"plant.{key} = {values[key]!r} is negative; friction must be >= 0")
         out[key] = v
@@ -179,7 +211,7 @@ def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None) -> dic
     A key is required, and allowed, when the true plant (``model``) or the design model
     (``[design] friction``, ``DESIGN_MODEL_KEYS``) uses it.
     """
-    model = _choice("plant", "model", values.get("model", "coulomb"), PLANT_MODELS)
+    model = choice("plant", "model", values.get("model", "coulomb"), PLANT_MODELS)
     design_keys = DESIGN_MODEL_KEYS.get(friction, ()) if isinstance(friction, str) else ()
     needed = PLANT_MODEL_KEYS[model] + tuple(k for k in design_keys
                                               if k not in PLANT_MODEL_KEYS[model])
@@ -199,17 +231,17 @@ def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None) -> dic
                 who, keys = f"design.friction = {friction!r} (the design model)", design_keys
             raise ConfigError(f"plant.{key} is missing; {who} needs {', '.join(keys)}")
     if "Fs" in values:
-        Fs = _number("plant", "Fs", values["Fs"])
+        Fs = number("plant", "Fs", values["Fs"])
         if Fs < Fc:
             raise ParameterError(f"static friction below Coulomb friction: plant.Fs = {values['Fs']!r} "
                                  f"< plant.Fc = {Fc!r}; give Fs >= Fc")
         out["Fs"] = Fs
     if "vs" in values:
-        out["vs"] = _positive("plant", "vs", values["vs"], " (the Stribeck velocity)")
+        out["vs"] = positive("plant", "vs", values["vs"], " (the Stribeck velocity)")
     if "sigma0" in values:
-        out["sigma0"] = _positive("plant", "sigma0", values["sigma0"], " (the bristle stiffness)")
+        out["sigma0"] = positive("plant", "sigma0", values["sigma0"], " (the bristle stiffness)")
     if "sigma1" in values:
-        s1 = _number("plant", "sigma1", values["sigma1"])
+        s1 = number("plant", "sigma1", values["sigma1"])
         if s1 < 0:
             raise ParameterError(f"plant.sigma1 = {values['sigma1']!r} is negative; the bristle "
                                  "damping must be >= 0")
@@ -239,32 +271,32 @@ def _degrees(key: str, value: Any) -> tuple[int, int] | None:
 def _design(values: dict[str, Any]) -> DesignOptions:
     if "loop" not in values:
         raise ConfigError("design.loop is missing; choose 'velocity' or 'position'")
-    d = DesignOptions(loop=_choice("design", "loop", values["loop"], LOOPS))
+    d = DesignOptions(loop=choice("design", "loop", values["loop"], LOOPS))
     out: dict[str, Any] = {"loop": d.loop}
-    out["friction"] = _choice("design", "friction", values.get("friction", d.friction), FRICTIONS)
-    out["method"] = _choice("design", "method", values.get("method", d.method), METHODS)
-    out["controller"] = _choice("design", "controller", values.get("controller", d.controller),
+    out["friction"] = choice("design", "friction", values.get("friction", d.friction), FRICTIONS)
+    out["method"] = choice("design", "method", values.get("method", d.method), METHODS)
+    out["controller"] = choice("design", "controller", values.get("controller", d.controller),
                                 CONTROLLERS)
-    out["deadbeat_model"] = _choice("design", "deadbeat_model",
+    out["deadbeat_model"] = choice("design", "deadbeat_model",
                                     values.get("deadbeat_model", d.deadbeat_model), DEADBEAT_MODELS)
-    lam = _number("design", "lam", values.get("lam", d.lam))
+    lam = number("design", "lam", values.get("lam", d.lam))
     if out["friction"] == "tanh" and lam <= 0:
         raise ParameterError(f"design.lam = {values.get('lam')!r} must be > 0 with friction = 'tanh'")
     out["lam"] = lam
     for key in ("settling_time", "sample_time"):
-        out[key] = _positive("design", key, values.get(key, getattr(d, key)), " (a time in seconds)")
-    po = _number("design", "overshoot", values.get("overshoot", d.overshoot))
+        out[key] = positive("design", key, values.get(key, getattr(d, key)), " (a time in seconds)")
+    po = number("design", "overshoot", values.get("overshoot", d.overshoot))
     if not 0 < po < 100:
         raise ParameterError(f"design.overshoot = {values.get('overshoot')!r} must lie in (0, 100) "
                              "percent (5 for 5 %)")
     out["overshoot"] = po
     for key in ("Pv", "Pp"):
         if key in values:
-            out[key] = _positive("design", key, values[key], "; leave it out to choose it automatically")
+            out[key] = positive("design", key, values[key], "; leave it out to choose it automatically")
     out["tracking_degrees"] = _degrees("tracking_degrees", values.get("tracking_degrees"))
     out["feedback_degrees"] = _degrees("feedback_degrees", values.get("feedback_degrees"))
     if "inner_sample_time" in values:
-        ti = _positive("design", "inner_sample_time", values["inner_sample_time"], " (seconds)")
+        ti = positive("design", "inner_sample_time", values["inner_sample_time"], " (seconds)")
         ratio = out["sample_time"] / ti
         if ti > out["sample_time"] or abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ParameterError(
@@ -281,7 +313,7 @@ def _effort(values: dict[str, Any], out: dict[str, Any]) -> dict[str, Any]:
     eff: dict[str, Any] = {}
     for key in ("peak_command", "peak_force"):
         if key in values:
-            eff[key] = _positive("design", key, values[key], "; leave it out for no limit")
+            eff[key] = positive("design", key, values[key], "; leave it out for no limit")
     if "max_extra_degree" in values:
         k = values["max_extra_degree"]
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= 20:
@@ -303,17 +335,17 @@ def _limits(values: dict[str, Any]) -> Limits:
     out = {}
     for key in ("u_max", "c_max"):
         if key in values:
-            out[key] = _positive("limits", key, values[key], "; leave it out for no limit")
+            out[key] = positive("limits", key, values[key], "; leave it out for no limit")
     return Limits(**out)
 
 
 def _reference(values: dict[str, Any]) -> Reference:
     r = Reference()
-    kind = _choice("reference", "kind", values.get("kind", r.kind), REFERENCE_KINDS)
-    amplitude = _number("reference", "amplitude", values.get("amplitude", r.amplitude))
+    kind = choice("reference", "kind", values.get("kind", r.kind), REFERENCE_KINDS)
+    amplitude = number("reference", "amplitude", values.get("amplitude", r.amplitude))
     if amplitude == 0:
         raise ParameterError("reference.amplitude = 0 gives no reference; give a non-zero amplitude")
-    omega = _positive("reference", "omega", values.get("omega", r.omega), " (rad/s)")
+    omega = positive("reference", "omega", values.get("omega", r.omega), " (rad/s)")
     digits = values.get("round_digits")
     if digits is not None and (isinstance(digits, bool) or not isinstance(digits, int) or digits < 1):
         raise ConfigError(f"reference.round_digits = {digits!r} must be an integer >= 1 "
@@ -323,8 +355,8 @@ def _reference(values: dict[str, Any]) -> Reference:
 
 def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation:
     """The ``[compensation]`` table, checked against the design it compensates."""
-    ff = _choice("compensation", "feedforward", values.get("feedforward", "none"), FEEDFORWARDS)
-    est = _choice("compensation", "estimator", values.get("estimator", "none"), ESTIMATORS)
+    ff = choice("compensation", "feedforward", values.get("feedforward", "none"), FEEDFORWARDS)
+    est = choice("compensation", "estimator", values.get("estimator", "none"), ESTIMATORS)
     out: dict[str, Any] = {"feedforward": ff, "estimator": est}
 
     def unused(key: str, needs: str) -> None:
@@ -335,7 +367,7 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
     if ff == "none":
         unused("shape", "compensation.feedforward = 'reference' or 'measured'")
     else:
-        out["shape"] = _choice("compensation", "shape", values.get("shape", "sgn"), FF_SHAPES)
+        out["shape"] = choice("compensation", "shape", values.get("shape", "sgn"), FF_SHAPES)
         if out["shape"] == "tanh" and design.lam <= 0:
             raise ParameterError(f"compensation.shape = 'tanh' uses design.lam = {design.lam!r}, "
                                  "which must be > 0")
@@ -343,7 +375,7 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
         if "deadzone" not in values:
             raise ConfigError("compensation.deadzone is missing; feedforward = 'measured' needs "
                               "the velocity below which no friction is compensated (>= 0)")
-        dz = _number("compensation", "deadzone", values["deadzone"])
+        dz = number("compensation", "deadzone", values["deadzone"])
         if dz < 0:
             raise ParameterError(f"compensation.deadzone = {values['deadzone']!r} is negative; give "
                                  "a velocity >= 0")
@@ -352,7 +384,7 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
         unused("deadzone", "compensation.feedforward = 'measured'")
     nyquist = math.pi / design.inner_period
     if est == "observer":
-        bw = _number("compensation", "observer_bandwidth",
+        bw = number("compensation", "observer_bandwidth",
                      values.get("observer_bandwidth", OBSERVER_BANDWIDTH_DEFAULT))
         if not 0 < bw <= nyquist:
             raise ParameterError(
@@ -366,7 +398,7 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
             raise ConfigError("compensation.estimator = 'adaptive' adapts the feedforward's Coulomb "
                               "estimate, but compensation.feedforward = 'none'; set it to "
                               "'reference' or 'measured'")
-        out["adaptation_gain"] = _positive(
+        out["adaptation_gain"] = positive(
             "compensation", "adaptation_gain", values.get("adaptation_gain", ADAPTATION_GAIN_DEFAULT),
             " (the adaptive estimate's rate, 1/s)")
     else:

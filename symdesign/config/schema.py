@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+from symdesign.config.checks import positive
 from symdesign.config.vocabulary import INNER_RATIO_DEFAULT, MAX_EXTRA_DEGREE_DEFAULT
 
 __all__ = ["Plant", "DesignOptions", "Limits", "Reference", "Structure", "Config", "Compensation",
@@ -192,10 +193,27 @@ class Config:
         return out
 
     def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
-        """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed."""
+        """A copy with the integral gain ``Pv`` and/or position gain ``Pp`` fixed.
+
+        Each given gain is checked as in a configuration file (a finite number > 0).
+
+        Examples
+        --------
+        >>> from symdesign.config import config_from_dict
+        >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+        ...                         "design": {"loop": "velocity"}})
+        >>> cfg.with_gains(Pv=60).design.Pv
+        60.0
+        >>> cfg.with_gains(Pv=-50)
+        Traceback (most recent call last):
+        ...
+        symdesign.errors.ParameterError: design.Pv = -50 must be > 0; leave it out to choose it automatically
+        """
         d = self.design
-        return replace(self, design=replace(d, Pv=d.Pv if Pv is None else Pv,
-                                            Pp=d.Pp if Pp is None else Pp))
+        what = "; leave it out to choose it automatically"
+        Pv = d.Pv if Pv is None else positive("design", "Pv", Pv, what)
+        Pp = d.Pp if Pp is None else positive("design", "Pp", Pp, what)
+        return replace(self, design=replace(d, Pv=Pv, Pp=Pp))
 
 
 @dataclass(frozen=True)

@@ -4,10 +4,10 @@ import csv
 import json
 
 import pytest
-from symdesign.codegen.generate import plan
 
 from symdesign import load_config
 from symdesign.cli import main
+from symdesign.codegen.generate import plan
 from symdesign.sim.loader import load_module
 from symdesign.sim.metrics import METRIC_KEYS
 from symdesign.studies.cases import validate

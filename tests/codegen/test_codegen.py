@@ -41,9 +41,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 import symdesign.codegen.generate as cg
 import symdesign.codegen.render as cg_render
-
 from symdesign import design, load_config
 from symdesign.cli import main
 from symdesign.symbolic import derivation

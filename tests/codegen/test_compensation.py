@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from symdesign.codegen.render import render_files
-from symdesign.codegen.spec import controller_spec
 
 from symdesign import design, load_config
 from symdesign.cli import main
+from symdesign.codegen.render import render_files
+from symdesign.codegen.spec import controller_spec
 from symdesign.config import config_from_dict
 from symdesign.errors import ConfigError, ParameterError
 from symdesign.sim.exact import Scenario, simulate

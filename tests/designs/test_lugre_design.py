@@ -18,9 +18,9 @@ import pytest
 import sympy as sp
 from hypothesis import assume, given, note, settings
 from hypothesis import strategies as st
-from symdesign.codegen.generate import generate
 
 from symdesign.cli import main
+from symdesign.codegen.generate import generate
 from symdesign.config import Structure, config_from_dict, load_config
 from symdesign.designs.evaluate import design
 from symdesign.errors import ConfigError, NotCoprimeError, ParameterError, UnplaceableLoopError
