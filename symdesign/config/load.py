@@ -48,7 +48,9 @@ from symdesign.config.vocabulary import (
     INNER_RATIO_DEFAULT,
     LOOPS,
     LUGRE_VELOCITY_LOOP,
+    MAX_DIOPHANTINE_DEGREE,
     MAX_EXTRA_DEGREE_DEFAULT,
+    MAX_INNER_RATIO,
     METHODS,
     OBSERVER_BANDWIDTH_DEFAULT,
     PLANT_MODEL_KEYS,
@@ -263,8 +265,13 @@ def _degrees(key: str, value: Any) -> tuple[int, int] | None:
         return None
     if (not isinstance(value, list) or len(value) != 2
             or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value)):
-        raise ConfigError(f"design.{key} = {value!r} must be a list of two non-negative integers "
+        raise ConfigError(f"design.{key} = {shown(value)} must be a list of two non-negative integers "
                           "[deg X, deg Y]; leave it out for the minimal degrees")
+    if max(value) > MAX_DIOPHANTINE_DEGREE:
+        raise ParameterError(f"design.{key} = {value!r}: each degree may be at most "
+                             f"{MAX_DIOPHANTINE_DEGREE} (the symbolic solution's cost grows steeply "
+                             "with the degree); leave it out for the minimal degrees, or set "
+                             "design.peak_command / peak_force to search higher degrees numerically")
     return (value[0], value[1])
 
 
@@ -303,6 +310,11 @@ def _design(values: dict[str, Any]) -> DesignOptions:
                 f"design.inner_sample_time = {values['inner_sample_time']!r} must divide "
                 f"design.sample_time = {out['sample_time']!r} a whole number of times "
                 f"(for example {out['sample_time'] / INNER_RATIO_DEFAULT:g})")
+        if round(ratio) > MAX_INNER_RATIO:
+            raise ParameterError(
+                f"design.inner_sample_time = {values['inner_sample_time']!r} gives {ratio:.3g} inner "
+                f"samples per outer sample; at most {MAX_INNER_RATIO} are allowed (give at least "
+                f"{out['sample_time'] / MAX_INNER_RATIO:g} s)")
         out["inner_sample_time"] = ti
     out.update(_effort(values, out))
     return DesignOptions(**out)

@@ -42,6 +42,8 @@ __all__ = [
     "OBSERVER_BANDWIDTH_DEFAULT",
     "ADAPTATION_GAIN_DEFAULT",
     "INNER_RATIO_DEFAULT",
+    "MAX_INNER_RATIO",
+    "MAX_DIOPHANTINE_DEGREE",
     "MAX_EXTRA_DEGREE_DEFAULT",
     "DISTURBANCES",
     "INNER_LOOPS",
@@ -91,6 +93,14 @@ OBSERVER_BANDWIDTH_DEFAULT = 2000.0
 ADAPTATION_GAIN_DEFAULT = 50.0
 #: Default inner samples per outer sample.
 INNER_RATIO_DEFAULT = 20
+#: The largest inner samples per outer sample (``sample_time / inner_sample_time``): each
+#: simulated outer sample steps the inner loop this many times.
+MAX_INNER_RATIO = 10_000
+#: The largest degree of each polynomial of a Diophantine solution given by
+#: ``tracking_degrees`` / ``feedback_degrees``: the symbolic solution's cost grows steeply
+#: with the degree (the position loop's ``tracking_degrees = [2, 3]`` takes about 40 s on
+#: two cores).  Higher degrees are searched numerically by the effort limits.
+MAX_DIOPHANTINE_DEGREE = 3
 #: Default of ``[design] max_extra_degree`` (effort-limited deadbeat).
 MAX_EXTRA_DEGREE_DEFAULT = 4
 

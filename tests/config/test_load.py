@@ -157,3 +157,17 @@ def test_with_gains_validates_like_a_file():
         cfg.with_gains(Pv="60")
     assert cfg.with_gains(Pv=60).design.Pv == 60.0
     assert symdesign.design(cfg.with_gains(Pv=60)).Pv == 60.0
+
+
+@pytest.mark.parametrize("override, words", [
+    ("design.tracking_degrees=[20, 20]", ["design.tracking_degrees = [20, 20]", "at most 3"]),
+    ("design.feedback_degrees=[8, 8]", ["design.feedback_degrees = [8, 8]", "at most 3"]),
+    ("design.inner_sample_time=1e-20", ["design.inner_sample_time = 1e-20", "at most 10000"]),
+])
+def test_work_a_configuration_implies_is_bounded(capsys, override, words):
+    """Degrees and inner rates that would take minutes (or forever) are refused at once."""
+    with pytest.raises(ParameterError) as info:
+        load_config("examples/position_settling.toml", [override])
+    for w in words:
+        assert w in str(info.value)
+    one_line_exit_2(capsys, "design", "examples/position_settling.toml", "--set", override)
