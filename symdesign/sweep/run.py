@@ -70,10 +70,12 @@ from symdesign.sim.metrics import METRIC_KEYS, metrics
 
 __all__ = ["VARY_NAMES", "Vary", "parse_vary", "SweepSpec", "SweepError", "SweepResult", "columns",
            "draw", "run_sweep", "read_table", "simulate_chunk", "TABLE_FORMAT", "SCHEDULER_TIMEOUT",
-           "check_scheduler_address"]
+           "check_scheduler_address", "MAX_SAMPLES"]
 
 #: The parameters a sweep perturbs: the true plant's.
 VARY_NAMES = ("J", "Fc", "Fv")
+#: The most samples one sweep may draw (its parameter array and table stay below ~100 MB).
+MAX_SAMPLES = 1_000_000
 #: Version of the table and its sidecar metadata.
 TABLE_FORMAT = 1
 _DESIGN_PARAMETERS = ("lam", "Pv", "Pp", "T", "Ts", "PO", "settling_time", "overshoot", "sample_time")
@@ -178,6 +180,11 @@ class SweepSpec:
     def __post_init__(self):
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
             raise ParameterError(f"--samples {self.samples!r} must be a whole number >= 1")
+        if self.samples > MAX_SAMPLES:
+            raise ParameterError(f"--samples {self.samples!r} is more than the {MAX_SAMPLES} samples a "
+                                 "sweep may have; split it into several sweeps with different --seed")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**63:
+            raise ParameterError(f"--seed {self.seed!r} must be a whole number from 0 to 2**63 - 1")
         if not self.vary:
             raise ConfigError("a sweep needs at least one --vary NAME=±P% (NAME one of "
                               + ", ".join(VARY_NAMES) + ")")
@@ -286,15 +293,22 @@ def _line(row: Sequence[Any]) -> str:
     return buf.getvalue()
 
 
-def _parse(fields: list[str], cols: Sequence[str]) -> tuple:
+def _parse(fields: list[str], cols: Sequence[str], where: str = "") -> tuple:
+    """One table row from its text fields; :class:`SweepError` naming the cell if one is not
+    the number its column holds."""
     out: list[Any] = []
     for name, text in zip(cols, fields):
-        if name == "error":
-            out.append(text)
-        elif name in ("sample", "meets_specs", "events"):
-            out.append(None if text == "" else int(text))
-        else:
-            out.append(None if text == "" else float(text))
+        try:
+            if name == "error":
+                out.append(text)
+            elif name in ("sample", "meets_specs", "events"):
+                out.append(None if text == "" and name != "sample" else int(text))
+            else:
+                out.append(None if text == "" else float(text))
+        except ValueError:
+            kind = "a whole number" if name in ("sample", "meets_specs", "events") else "a number"
+            raise SweepError(f"{where}column {name!r} holds {text[:40]!r}, not {kind}: the table is "
+                             "corrupt; delete it and its sidecar to start the sweep again") from None
     return tuple(out)
 
 
@@ -308,7 +322,11 @@ def _read_journal(path: Path, cols: Sequence[str]) -> list[tuple]:
             fh.flush()
             os.fsync(fh.fileno())
         data = data[:cut]
-    lines = data.decode("utf-8").splitlines()
+    try:
+        lines = data.decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{str(path)!r} is not UTF-8 text (byte {exc.start}): the table is corrupt; "
+                         "delete it and its sidecar to start the sweep again") from None
     header = _line(cols).rstrip("\n")
     if not lines:
         return []
@@ -320,7 +338,7 @@ def _read_journal(path: Path, cols: Sequence[str]) -> list[tuple]:
         if len(fields) != len(cols):
             raise SweepError(f"{str(path)!r} line {n} has {len(fields)} fields, not {len(cols)}: the "
                              "table is corrupt; delete it to start the sweep again")
-        rows.append(_parse(fields, cols))
+        rows.append(_parse(fields, cols, f"{str(path)!r} line {n}: "))
     return rows
 
 
@@ -374,10 +392,14 @@ def _read_meta(out: Path) -> dict[str, Any] | None:
     if not p.is_file():
         return None
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
+        meta = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise SweepError(f"cannot read the sweep metadata {str(p)!r}: {exc}; delete it and the "
                          "table to start again") from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("columns"), list):
+        raise SweepError(f"the sweep metadata {str(p)!r} is not an object with the table's columns; "
+                         "delete it and the table to start again")
+    return meta
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
@@ -483,6 +505,8 @@ class _Terminated(BaseException):
 
 
 def _on_sigterm(signum, frame):
+    import signal
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)      # once: the shutdown must not be interrupted
     raise _Terminated()
 
 

@@ -154,3 +154,50 @@ def test_a_listener_that_is_not_a_scheduler_fails_within_the_timeout(capsys, ans
     assert code == 2 and err.count("\n") == 1 and err.startswith("symdesign: error: "), err
     assert server.address in err
     assert elapsed < SCHEDULER_TIMEOUT + 30, elapsed
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--seed", "-1"], ["--seed -1", "from 0"]),
+    (["--samples", "1000000000000"], ["--samples 1000000000000", "more than the 1000000"]),
+])
+def test_sweep_sizes_and_seeds_are_checked_before_any_work(capsys, flags, words):
+    argv = ["sweep", VEL, "--vary", "J=±20%", "--samples", "2", *flags, "--no-progress"]
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    for w in words:
+        assert w in err
+
+
+def _corrupt_cell(text: str) -> str:
+    lines = text.splitlines(keepends=True)
+    fields = lines[1].split(",")
+    fields[1] = "abc"                                # the J column
+    return "".join([lines[0], ",".join(fields), *lines[2:]])
+
+
+def _fractional_sample(text: str) -> str:
+    lines = text.splitlines(keepends=True)
+    return "".join([lines[0], "1.5" + lines[1][lines[1].index(","):], *lines[2:]])
+
+
+@pytest.mark.parametrize("corrupt, words", [
+    (lambda p: p.write_text(_corrupt_cell(p.read_text())), ["column 'J' holds 'abc'", "corrupt"]),
+    (lambda p: p.write_bytes(p.read_bytes().replace(b"\n", b"\n\xff", 1)), ["not UTF-8"]),
+    (lambda p: p.write_text(_fractional_sample(p.read_text())), ["column 'sample' holds '1.5'"]),
+    (lambda p: Path(str(p) + ".meta.json").write_text("[]"), ["not an object"]),
+])
+def test_resuming_a_corrupt_table_is_one_line(tmp_path, capsys, corrupt, words):
+    out = tmp_path / "t.csv"
+    argv = ["sweep", VEL, "--vary", "J=±20%", "--samples", "2", "--duration", "0.05", "--workers", "1",
+            "--no-progress", "--out", str(out)]
+    assert main(argv) == 0
+    capsys.readouterr()
+    corrupt(out)
+    before = out.read_bytes()
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("symdesign: error: "), err
+    for w in words:
+        assert w in err, (w, err)
+    assert out.read_bytes() == before                # nothing was written over it
