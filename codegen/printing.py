@@ -97,7 +97,7 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
     return {"rv": _print(rv, lang), "u": _print(u, lang), "dw": _print(incr, lang)}
 
 
-# ---------------------------------------------------------------- friction compensation (issue 7)
+# ---------------------------------------------------------------- friction compensation
 # The compensation adds to the inner law (README, "Friction compensation"):
 #   dfc   = max(-Fc, dfc + Ti gamma (sv (u1 - Fv_half (v + v1) - J_Ti (v - v1)) - Fc - dfc))
 #           only while slipping one way over the last Ti (sgn v1 = sgn v = sv != 0): the

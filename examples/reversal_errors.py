@@ -1,4 +1,4 @@
-"""Tracking error at velocity reversals with the true Coulomb friction off by ±20 % (issue 7).
+"""Tracking error at velocity reversals with the true Coulomb friction off by ±20 %.
 
 Run from the repository root::
 

@@ -1,4 +1,4 @@
-"""Measure the thesis's chapter-3 claims (DESIGN.md section 7) with the simulator.
+"""Measure the thesis's chapter-3 claims (docs/method.md §7) with the simulator.
 
 Run:  .venv/bin/python examples/thesis_claims.py
 

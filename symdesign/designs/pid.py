@@ -1,4 +1,4 @@
-"""PID baselines the thesis compares against (issue 7, part 5).
+"""PID baselines the thesis compares against.
 
 Two baselines, both a discrete PID acting directly on the motor force ``u`` (no inner
 state feedback, no deadbeat outer loop), run at the inner rate ``Ti`` of the design:

@@ -1,4 +1,4 @@
-"""Sampled-data simulation with exact Coulomb stick–slip (DESIGN.md §1).
+"""Sampled-data simulation with exact Coulomb stick–slip (docs/method.md §1).
 
 The plant is the true one, ``J q'' = u + d - Fc sgn(v) - Fv v``, with real sticking:
 at ``v = 0`` the body stays at rest while ``|u + d| <= Fc`` and starts to slip, in the
@@ -53,7 +53,7 @@ __all__ = ["Scenario", "SimulationError", "simulate", "reference_function", "DIS
            "STEP_DISTURBANCE", "SINE_DISTURBANCE", "Gains"]
 
 DISTURBANCES = ("none", "step", "sine")
-#: The step disturbance opposes positive motion (DESIGN.md §1): ``d = -1``.
+#: The step disturbance opposes positive motion (docs/method.md §1): ``d = -1``.
 STEP_DISTURBANCE = -1.0
 #: The sinusoidal disturbance ``0.5 sin(2 pi 0.5 t)``: (amplitude, frequency in Hz).
 SINE_DISTURBANCE = (0.5, 0.5)

@@ -3,7 +3,7 @@
 Two stacked axes sharing the time axis: the response (reference ``r`` and output
 ``y`` against ``t``; the sampled output ``y_k`` as markers) and, below, the tracking
 error ``e = r - y``.  :func:`plot_compare` overlays several runs (the four cases of
-DESIGN.md §7) on the same two axes, with a legend.
+docs/method.md §7) on the same two axes, with a legend.
 
 matplotlib is imported inside the functions, so importing symdesign stays light; the
 figures are drawn on an Agg canvas (no display, no pyplot global state).  PNG files

@@ -1,4 +1,4 @@
-"""The thesis's four cases (DESIGN.md §7) and the validation of generated controllers.
+"""The thesis's four cases (docs/method.md §7) and the validation of generated controllers.
 
 =======  ==========================  ==========================
 case     design model                controller

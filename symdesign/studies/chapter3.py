@@ -1,4 +1,4 @@
-"""The scenario grid of the thesis's chapter 3 (DESIGN.md §7), run on the true plant.
+"""The scenario grid of the thesis's chapter 3 (docs/method.md §7), run on the true plant.
 
 Both loops × references {unit step, ``3 sin(2t)``} × disturbances {none, unit step,
 ``0.5 sin(2 pi 0.5 t)``}: twelve scenarios, each simulated with the generated

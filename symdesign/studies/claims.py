@@ -1,4 +1,4 @@
-"""The thesis's statements about chapter 3 (DESIGN.md §7), measured on the simulated runs.
+"""The thesis's statements about chapter 3 (docs/method.md §7), measured on the simulated runs.
 
 =====================================================  ===============  =========================
 statement                                              thesis figure    measured as

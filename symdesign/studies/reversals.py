@@ -1,4 +1,4 @@
-"""Tracking error at velocity reversals when the true Coulomb friction is off (issue 7).
+"""Tracking error at velocity reversals when the true Coulomb friction is off.
 
 The thesis's sinusoid tracking scenarios (both loops, ``3 sin(2t)``, no disturbance,
 4 s: :data:`symdesign.studies.chapter3.REFERENCE_OVERRIDES`) are simulated for each design of

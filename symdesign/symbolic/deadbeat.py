@@ -1,4 +1,4 @@
-"""The two-degree-of-freedom deadbeat controller (DESIGN.md §6).
+"""The two-degree-of-freedom deadbeat controller (docs/method.md §6).
 
 Tracking ``Np N1 + Dr Q1 = 1`` and feedback ``Np N2 + Dp Dc = 1``; the control law at
 sample ``k`` is ``Dc(q) c_k = N1(q) r_k - N2(q) y_k``.  Then ``y = Np N1 r`` and the

@@ -6,7 +6,7 @@ companion realization ``(A, B, C)`` is sampled as ``Ad = e^{AT}``,
 ``Np(q) = sum_k n_k q^k`` with ``n_k = sum_j d_j h_{k-j}`` from the Markov parameters
 ``h_k = C Ad^{k-1} Bd``.
 
-``e^{AT}`` is written without dividing by differences of poles (DESIGN.md §4):
+``e^{AT}`` is written without dividing by differences of poles (docs/method.md §4):
 
 * ``n = 2``: with ``m = -a1/2`` and ``Delta = a1^2/4 - a0``,
   ``e^{AT} = e^{mT} [(C - m S) I + S A]``, ``C = cosh(T sqrt(Delta))``,

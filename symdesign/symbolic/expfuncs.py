@@ -2,7 +2,7 @@
 
 The matrix exponential of a loop's companion matrix is written with functions that
 are *entire* in the coefficients, so one expression covers real, repeated and complex
-poles (DESIGN.md §4):
+poles (docs/method.md §4):
 
 ``coshsqrt(w)``
     ``cosh(sqrt(w))`` — for ``w < 0`` this is ``cos(sqrt(-w))``.

@@ -1,6 +1,6 @@
 """The hierarchical loops and their closed-loop transfer function ``Tf(s)``.
 
-Velocity loop (DESIGN.md §3)::
+Velocity loop (docs/method.md §3)::
 
     u = w - K v,   w' = Pv (rv - v)          Tf = v / rv
 

@@ -12,7 +12,7 @@ sine     ``A sin(omega t)``  ``A sin(wT) q``    ``1 - 2 cos(omega T) q + q^2``
 =======  ==================  =================  ==============================
 
 The thesis rounds ``2 cos(0.02) = 1.9996`` to 2, which turns the sinusoid's internal
-model into a ramp's (DESIGN.md §5); :func:`round_significant` reproduces that only
+model into a ramp's (docs/method.md §5); :func:`round_significant` reproduces that only
 when asked (``[reference] round_digits``).
 
 Examples

@@ -5,7 +5,7 @@ Settling time and overshoot (the thesis's eqs. 2.21, 2.22)::
     zeta = sqrt(ln(PO)^2 / (ln(PO)^2 + pi^2))
     wn   = -ln(PO sqrt(1 - zeta^2)) / (zeta Ts)
 
-Eq. (2.22) is a 5 % band formula, not the 2 % band the thesis states (DESIGN.md §2):
+Eq. (2.22) is a 5 % band formula, not the 2 % band the thesis states (docs/method.md §2):
 it is reproduced as printed, and the settling time the design achieves is measured
 separately (:func:`symdesign.designs.tuning.step_metrics`).  The target is
 ``s^2 + 2 zeta wn s + wn^2`` (eq. 2.20 misprints ``zeta wn s``).

@@ -10,7 +10,7 @@ results can be compared.  It shares nothing with the symbolic path except the
 parsed configuration (:mod:`symdesign.config`) and the error types
 (:mod:`symdesign.errors`); in particular it never imports SymPy.
 
-Conventions (DESIGN.md sections 2-6):
+Conventions (docs/method.md §2-§6):
 
 * continuous polynomials in ``s`` are lists in *descending* powers of ``s``;
 * discrete polynomials in ``q = z^-1`` are lists in *ascending* powers of ``q``

@@ -1,4 +1,4 @@
-"""Code generation (issue 3): the committed ``generated/`` folder, the generated
+"""Code generation: the committed ``generated/`` folder, the generated
 controllers against the numeric twin's control law, fast regeneration, bad input.
 
 What is shown here:
@@ -89,7 +89,7 @@ def _cases() -> list[dict]:
     return cases
 
 
-#: Friction compensation (issue 7) in the generated inner loop: every option, with and
+#: Friction compensation in the generated inner loop: every option, with and
 #: without limits, in both loops; the tests below drive them like every other controller.
 COMPENSATED = [
     ("vel_ff_ref", "velocity_settling.toml", ["compensation.feedforward=reference"]),

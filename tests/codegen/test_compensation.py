@@ -1,4 +1,4 @@
-"""Friction compensation in the generated inner loop (issue 7, parts 2 and 4).
+"""Friction compensation in the generated inner loop: feedforward, observer, adaptive estimate.
 
 What is shown here (``tests/test_codegen.py`` also drives every option's generated
 Python and C against the twin's law, sample by sample, and chained):

@@ -1,4 +1,4 @@
-"""Effort-limited deadbeat (issue 7, part 3): higher-degree Diophantine solutions."""
+"""Effort-limited deadbeat: higher-degree Diophantine solutions."""
 
 import json
 from dataclasses import replace

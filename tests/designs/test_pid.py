@@ -1,4 +1,4 @@
-"""PID baselines (issue 7, part 5): tuning rule, python-control, feedforward, CLI."""
+"""PID baselines: tuning rule, python-control, feedforward, CLI."""
 
 import json
 

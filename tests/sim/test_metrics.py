@@ -115,7 +115,7 @@ def test_overshoot_of_second_order_underdamped_step(zeta):
 
 
 def test_overshoot_thesis_design_is_five_percent():
-    # DESIGN.md §2: PO = 0.05 gives zeta = 0.690107.
+    # docs/method.md §2: PO = 0.05 gives zeta = 0.690107.
     assert M.overshoot(second_order(0.690107, 480.955), reference_kind="step") == pytest.approx(5.0, abs=1e-4)
 
 

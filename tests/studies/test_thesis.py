@@ -1,4 +1,4 @@
-"""The thesis's numbers (DESIGN.md §2-§6), reproduced by the symbolic path."""
+"""The thesis's numbers (docs/method.md §2-§6), reproduced by the symbolic path."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Tests of the numeric twin against the thesis numbers of DESIGN.md (sections 2-6)."""
+"""Tests of the numeric twin against the thesis numbers of docs/method.md (§2-§6)."""
 
 from __future__ import annotations
 

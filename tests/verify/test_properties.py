@@ -1,6 +1,6 @@
 """Property-based tests: the symbolic closed forms against the independent numeric twin.
 
-What is checked (DESIGN.md sections 2-6):
+What is checked (docs/method.md §2-§6):
 
 * ``test_closed_forms_agree_with_twin`` -- over a wide parameter space (below) the
   design from the closed forms (:func:`symdesign.designs.evaluate.design`) and the numeric twin
