@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: ab9b78204f977d75de59b284acec19b28b9885674d06575f0cb39ae6caa11cea.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: 1e3601b33b4c4241a5d1118dbbddb98c8b780aee4acbce37367ca84a7d2dea23.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: ab9b78204f977d75de59b284acec19b28b9885674d06575f0cb39ae6caa11cea.
+Derivation hash: 7c68662dcc6d9a13; spec hash: 1e3601b33b4c4241a5d1118dbbddb98c8b780aee4acbce37367ca84a7d2dea23.
 
 Design parameters::
 

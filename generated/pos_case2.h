@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 04bad06e6b6175b516bb235042038d4b23549105cfccd540cedcb7ec2e336589.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: 4a54866cbc588d2ea2283cdfaf38f4a5b18f0b3815b5ead51d3add3718a393bd.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

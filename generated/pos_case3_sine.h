@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: fafae94508cdca423addb978d0d78bf017574e382096842dee1390fc9584b65c.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: 966b05cc8cf8a1496890f15eb7dd15467864427089aa46691c29d37762e28ad3.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

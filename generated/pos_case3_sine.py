@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: fafae94508cdca423addb978d0d78bf017574e382096842dee1390fc9584b65c.
+Derivation hash: 7c68662dcc6d9a13; spec hash: 966b05cc8cf8a1496890f15eb7dd15467864427089aa46691c29d37762e28ad3.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 6457ef63ab42c6279d2fb85b79e64fc90ec10f16f205ddf4e20d291e7135f5ad.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: 3980a74a69e2c969c30dc54d68dc0cf564a6b84b23e727d8a44f51b28ac44e9f.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: cc85973d4d45be6fc0719bfeb3cb49dd33889cccbc319df28c7f35d824312c8c.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: 5324ef36a648c790234a1e335892cec799514cd272bbe981aeca80011d086a22.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 71fb9d18c1021cfd070cdefbf5f59c16c2909adfe7c23aedfefeefccd151462f.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: f6f52578411fc41633259c8a813a91684e8e50d6a8a6069e1410e01bd9465456.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

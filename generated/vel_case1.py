@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: 5df73307dcaa635165796eadea7f576ae34546a04a86f90ab95ebc41c2f0171f.
+Derivation hash: 7c68662dcc6d9a13; spec hash: 1e5dbd8d1b0b11ff2314e1c0c6d6d122da42979d0dfd64d82ee3d7cdd5379bd6.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 0cd2238d741c3ffb79108bb4c01d001f0f3066f8d0a074b9d9dd7d4fe190aa2f.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: a4734c5d1f167a5369b64a388c9097be3d21fb1ee4d6d2e29c1b046b6984c0e5.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

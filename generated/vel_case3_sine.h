@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: a06fc3340f0afe1fe4ef555c8fafd21a51cddbbd9e0969343aa81065686222ab.
+ * Derivation hash: 7c68662dcc6d9a13; spec hash: 5764bf42f7f3559a31e53582c887ac941aef448995ca75014caf2c7357d77e7c.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

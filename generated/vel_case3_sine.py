@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: a06fc3340f0afe1fe4ef555c8fafd21a51cddbbd9e0969343aa81065686222ab.
+Derivation hash: 7c68662dcc6d9a13; spec hash: 5764bf42f7f3559a31e53582c887ac941aef448995ca75014caf2c7357d77e7c.
 
 Design parameters::
 
