@@ -20,9 +20,12 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import os
 import platform
+import stat
 import tomllib
-from collections.abc import Iterable, Sequence
+import warnings
+from collections.abc import Callable, Iterable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -32,11 +35,14 @@ from symdesign.codegen.spec import check_name, controller_spec, spec_hash
 
 from symdesign.config import Config, load_config
 from symdesign.errors import ConfigError
+from symdesign.fileio import LOCK_NAME, check_folder, check_target, folder_lock, inside, is_temporary, name_max
 
 __all__ = ["generate", "regenerate", "plan", "render_plan", "MANIFEST", "PLAN", "parse_languages"]
 
 MANIFEST = "MANIFEST.json"
 PLAN = Path("examples") / "generated.toml"
+#: Names a manifest may never list as a controller's file.
+_RESERVED = (MANIFEST, LOCK_NAME)
 
 
 def parse_languages(text: str | Sequence[str]) -> tuple[str, ...]:
@@ -71,7 +77,7 @@ def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str,
 
 def _entry(spec: dict[str, Any], files: dict[str, str], source: dict[str, Any]) -> dict[str, Any]:
     return {"spec_hash": spec_hash(spec), "source": source,
-            "files": {f: hashlib.sha256(t.encode()).hexdigest() for f, t in sorted(files.items())}}
+            "files": {f: _sha256(t.encode()) for f, t in sorted(files.items())}}
 
 
 def _manifest_text(entries: dict[str, Any]) -> str:
@@ -80,45 +86,178 @@ def _manifest_text(entries: dict[str, Any]) -> str:
     return json.dumps(data, indent=2, sort_keys=True) + "\n"
 
 
+def _manifest_error(path: Path, detail: str) -> ConfigError:
+    return ConfigError(f"{str(path)!r} {detail}; it is not a manifest symdesign can use: fix it, or "
+                       f"move it away to start a new one (the files it lists are then left alone)")
+
+
 def _read_manifest(out_dir: Path) -> dict[str, Any]:
+    """The ``controllers`` of ``out_dir``'s manifest (``{}`` when there is none), checked.
+
+    Refused with a one-line :class:`~symdesign.errors.ConfigError` naming the file: a
+    manifest that is not a regular file, not UTF-8, not JSON, not an object, whose
+    ``controllers`` or an entry's ``files`` is not an object, or which lists a file
+    outside ``out_dir`` (or the manifest or lock file itself).
+    """
     path = out_dir / MANIFEST
-    if not path.is_file():
+    if not os.path.lexists(path):
         return {}
+    check_target(path, what="manifest")           # a folder, a FIFO... is refused, never read
     try:
-        return json.loads(path.read_text(encoding="utf-8")).get("controllers", {})
-    except ValueError:
-        return {}
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise _manifest_error(path, f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:
+        raise _manifest_error(path, f"is not valid JSON ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read the manifest {str(path)!r}: {exc.strerror or exc}") from None
+    if not isinstance(data, dict):
+        raise _manifest_error(path, f"holds a JSON {type(data).__name__}, not an object")
+    controllers = data.get("controllers")
+    if not isinstance(controllers, dict):
+        raise _manifest_error(path, f"has controllers = {controllers!r}, not an object of entries")
+    for name, entry in controllers.items():
+        files = entry.get("files") if isinstance(entry, dict) else None
+        if not isinstance(files, dict):
+            raise _manifest_error(path, f"has an entry {name!r} whose files are {files!r}, not an "
+                                        "object of file name -> hash")
+        for fname, digest in files.items():
+            try:
+                inside(out_dir, fname)
+            except ConfigError:
+                raise _manifest_error(path, f"lists the file {fname!r} for {name!r}, which is not inside "
+                                            f"the folder {str(out_dir)!r}") from None
+            if fname != Path(fname).name or fname in _RESERVED or is_temporary(fname):
+                raise _manifest_error(path, f"lists the file {fname!r} for {name!r}, a name symdesign "
+                                            "never generates (a plain file name in the folder)")
+            if not isinstance(digest, str):
+                raise _manifest_error(path, f"lists the file {fname!r} for {name!r} with the hash "
+                                            f"{digest!r}, not a string")
+    return controllers
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
 def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
              languages: Iterable[str] = ("python", "c"),
              source: dict[str, Any] | None = None) -> list[Path]:
-    """Design ``cfg``, render controller ``name`` and write it into ``out_dir``."""
-    out = Path(out_dir)
+    """Design ``cfg``, render controller ``name`` and write it into ``out_dir``.
+
+    ``out_dir`` is created when missing (as ``mkdir -p``); a path that is a file is
+    refused.  Returns the controller's files (not the manifest), sorted.
+
+    All or nothing, as a reader of the folder sees it.  **The manifest is the commit
+    point**: it lists each controller's files with the SHA-256 of their content, and
+    a reader trusts it.  The folder is *consistent* when every file the manifest
+    lists exists with the listed hash.  A generation
+
+    1. validates everything before touching the folder: the name, the languages,
+       every target (absent or a regular file, its name within the file system's
+       limit) and the existing manifest;
+    2. takes the folder's lock (:func:`symdesign.fileio.folder_lock`), so concurrent
+       generations into one folder serialise and none loses another's entry, and
+       removes the temporaries that killed runs left behind;
+    3. writes every changed file to a temporary and fsyncs it;
+    4. renames the files over their targets, back to back, and the manifest last.
+
+    Killed at any moment, the folder holds the old manifest or the new one, each
+    complete, and every file it lists exists, whole (the old or the new content,
+    never a mix).  Only while step 4 runs (a few renames) can a listed file already
+    hold its new content under the old manifest: a hash that does not match means
+    the folder is mid-update, and the next generation (or ``symdesign regenerate``)
+    completes it.  Once the new manifest is in place the folder is consistent.
+    """
     files, spec = _render(cfg, name, languages)
-    entries = _read_manifest(out)
-    entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()})
-    written = write_files({**files, MANIFEST: _manifest_text(entries)}, out)
+    out = _out_folder(out_dir, files, create=True)
+    with folder_lock(out):
+        entries = _read_manifest(out)
+        entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()})
+        written = write_files({**files, MANIFEST: _manifest_text(entries)}, out, last=MANIFEST)
     return [p for p in written if p.name != MANIFEST]
 
 
+def _out_folder(out_dir: str | Path, files: Iterable[str], *, create: bool) -> Path:
+    """``out_dir`` checked (and, with ``create``, made) for writing ``files`` into it.
+
+    The names are checked against the file system's limit before the folder is made,
+    so a name that cannot be written leaves nothing behind.
+    """
+    text = os.fspath(out_dir)
+    if text:
+        limit = name_max(text)
+        for fname in files:
+            size = len(os.fsencode(fname))
+            if size > limit:
+                raise ConfigError(f"cannot write {fname!r} into {text!r}: the name is {size} bytes long "
+                                  f"and this file system allows at most {limit}; choose a shorter "
+                                  "controller name (--name)")
+    return check_folder(out_dir, create=create)
+
+
 def plan(path: str | Path = PLAN) -> list[dict[str, Any]]:
-    """The controllers of the plan file: ``[{name, config, set}]`` (paths relative to it)."""
+    """The controllers of the plan file: ``[{name, config, set}]`` (paths relative to it).
+
+    Raises :class:`~symdesign.errors.ConfigError` (one line, naming the value and what is
+    valid) for a plan that cannot be read (missing, a folder, not UTF-8, not TOML) or
+    whose ``controller`` is not an array of tables of ``name`` (an identifier, each
+    once), ``config`` (a path) and ``set`` (an array of ``"table.key=value"`` strings).
+
+    >>> [item["name"] for item in plan()][:2]
+    ['vel_case1', 'vel_case2']
+    """
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = tomllib.loads(p.read_bytes().decode("utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"plan file {str(p)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"plan file {str(p)!r} is a folder; give a TOML file such as "
+                          f"{PLAN.as_posix()}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"plan file {str(p)!r} is not UTF-8 text ({exc.reason} at byte "
+                          f"{exc.start}); give a TOML file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read the plan file {str(p)!r}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{str(p)!r} is not valid TOML: {exc}") from None
+    unknown_top = set(data) - {"controller"}
+    if unknown_top:
+        raise ConfigError(f"{str(p)!r}: unknown key(s) {', '.join(sorted(unknown_top))}; a plan has only "
+                          "[[controller]] tables")
+    controllers = data.get("controller", [])
+    if not isinstance(controllers, list):
+        raise ConfigError(f"{str(p)!r}: controller = {controllers!r} is not an array of tables; write "
+                          "each controller as a [[controller]] table with name, config and set")
     items = []
-    for item in data.get("controller", []):
+    for item in controllers:
+        if not isinstance(item, dict):
+            raise ConfigError(f"{str(p)!r}: controller entry {item!r} is not a table; write each "
+                              "controller as a [[controller]] table with name, config and set")
         unknown = set(item) - {"name", "config", "set"}
         if unknown or "name" not in item or "config" not in item:
             raise ConfigError(f"{str(p)!r}: each [[controller]] needs name and config (and may "
                               f"have set); got {sorted(item)}")
-        items.append({"name": check_name(item["name"]), "config": item["config"],
-                      "set": list(item.get("set", []))})
+        name, config, sets = item["name"], item["config"], item.get("set", [])
+        if not isinstance(name, str):
+            raise ConfigError(f"{str(p)!r}: name = {name!r} is not a string; give the controller's "
+                              "name, an identifier such as vel_case1")
+        try:
+            check_name(name)
+        except ConfigError as exc:
+            raise ConfigError(f"{str(p)!r}: {exc}") from None
+        if any(x["name"] == name for x in items):
+            raise ConfigError(f"{str(p)!r}: the name {name!r} is given to two controllers; give each "
+                              "[[controller]] its own name")
+        if not isinstance(config, str) or not config:
+            raise ConfigError(f"{str(p)!r}: controller {name!r} has config = {config!r}, not a path; "
+                              "give the configuration file, relative to the plan (e.g. "
+                              "\"velocity_settling.toml\")")
+        if not isinstance(sets, list) or not all(isinstance(x, str) for x in sets):
+            raise ConfigError(f"{str(p)!r}: controller {name!r} has set = {sets!r}, not an array of "
+                              "strings; give overrides as set = [\"table.key=value\", ...]")
+        items.append({"name": name, "config": config, "set": list(sets)})
     return items
 
 
@@ -138,16 +277,54 @@ def render_plan(path: str | Path = PLAN, *, languages: Iterable[str] = ("python"
     return files
 
 
-def regenerate(out_dir: str | Path = "generated", *, plan_path: str | Path = PLAN) -> list[Path]:
-    """Regenerate every controller of the plan into ``out_dir``.
+def regenerate(out_dir: str | Path = "generated", *, plan_path: str | Path = PLAN,
+               on_kept: Callable[[Path, str], None] | None = None) -> list[Path]:
+    """Regenerate every controller of the plan into ``out_dir`` (which must exist).
 
-    Files that the folder's previous manifest lists but the plan no longer produces
-    are removed; no other file is touched.
+    Written as :func:`generate` writes (validated first, under the folder's lock, the
+    manifest last).  Files that the folder's previous manifest lists but the plan no
+    longer produces are then removed, but only a regular file whose content still has
+    the hash the manifest recorded: a file edited since (or replaced by a link, a
+    folder...) is kept and passed to ``on_kept(path, reason)`` (default: a
+    :class:`UserWarning`).  No other file is touched; every path the manifest lists
+    must lie inside ``out_dir``, else nothing is.
     """
-    out = Path(out_dir)
     files = render_plan(plan_path)
-    previous = {f for entry in _read_manifest(out).values() for f in entry.get("files", {})}
-    written = write_files(files, out)
-    for stale in sorted(previous - set(files)):
-        (out / stale).unlink(missing_ok=True)
+    out = _out_folder(out_dir, files, create=False)
+    with folder_lock(out):
+        previous = _read_manifest(out)
+        stale: dict[str, set[str]] = {}
+        for entry in previous.values():
+            for fname, digest in entry["files"].items():
+                if fname not in files:
+                    stale.setdefault(fname, set()).add(digest)
+        written = write_files(files, out, last=MANIFEST)
+        for fname in sorted(stale):
+            path = out / fname
+            reason = _stale_verdict(path, stale[fname])
+            if reason is None:
+                path.unlink()
+            elif reason:
+                (on_kept or _warn_kept)(path, reason)
     return written
+
+
+def _stale_verdict(path: Path, digests: set[str]) -> str | None:
+    """``None``: remove ``path``; ``""``: nothing there; else why it is kept."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return ""
+    if not stat.S_ISREG(st.st_mode):
+        return "not a regular file any more, so it is not the file symdesign generated"
+    try:
+        digest = _sha256(path.read_bytes())
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if digest not in digests:
+        return f"edited since it was generated (its hash differs from the one in {MANIFEST})"
+    return None
+
+
+def _warn_kept(path: Path, reason: str) -> None:
+    warnings.warn(f"kept {str(path)!r}, no longer generated: {reason}", UserWarning, stacklevel=3)

@@ -3,8 +3,8 @@
 One strict, cached environment (``StrictUndefined``: a missing variable fails).
 Template paths mirror output paths: ``python/templates/controller.py.jinja``
 renders ``NAME.py``, ``c/templates/controller.h.jinja`` and ``c/templates/controller.c.jinja``
-render ``NAME.h`` and ``NAME.c``.  Every file is written to a temporary file in the target folder and
-renamed over the old one, so an interrupted run leaves the previous file intact.
+render ``NAME.h`` and ``NAME.c``.  Files are written by :mod:`symdesign.fileio`: to temporary files
+in the target folder, renamed over the old ones, so an interrupted run leaves no half-written file.
 
 Examples
 --------
@@ -22,7 +22,6 @@ from __future__ import annotations
 import functools
 import json
 import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -38,6 +37,7 @@ from symdesign.codegen.printing import (
 from symdesign.codegen.spec import spec_hash
 
 from symdesign.errors import ConfigError
+from symdesign.fileio import check_folder, write_group, write_text
 
 __all__ = ["LANGUAGES", "environment", "render_files", "write_atomic", "write_files"]
 
@@ -151,37 +151,23 @@ def render_files(spec: dict[str, Any], *, languages: Iterable[str] = ("python", 
     return out
 
 
-def write_atomic(path: Path, text: str) -> bool:
-    """Write ``text`` to ``path`` by rename; ``False`` (and no write) when unchanged."""
-    if path.is_file() and path.read_text(encoding="utf-8") == text:
-        return False
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return True
+def write_atomic(path: str | os.PathLike[str], text: str) -> bool:
+    """Write ``text`` to ``path`` by rename; ``False`` (and no write) when unchanged.
+
+    A thin alias of :func:`symdesign.fileio.write_text`: ``path`` must be absent or a
+    regular file, else :class:`~symdesign.fileio.WriteError` (a ``ConfigError``).
+    """
+    return write_text(path, text)
 
 
-def write_files(files: dict[str, str], out_dir: Path) -> list[Path]:
-    """Write rendered files into ``out_dir`` (which must exist and be writable)."""
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ConfigError(f"output path {str(out_dir)!r} is a file, not a folder")
-    if not out_dir.is_dir():
-        raise ConfigError(f"output folder {str(out_dir)!r} does not exist; create it first")
-    if not os.access(out_dir, os.W_OK):
-        raise ConfigError(f"output folder {str(out_dir)!r} is not writable")
-    written = []
-    for fname in sorted(files):
-        path = out_dir / fname
-        try:
-            write_atomic(path, files[fname])
-        except OSError as exc:
-            raise ConfigError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
-        written.append(path)
-    return written
+def write_files(files: dict[str, str], out_dir: str | os.PathLike[str], *, last: str | None = None
+                ) -> list[Path]:
+    """Write rendered files into ``out_dir`` (which must exist and be writable).
+
+    All or nothing as far as validation goes: every name must stay inside ``out_dir``
+    and every target be absent or a regular file before anything is written; then
+    :func:`symdesign.fileio.write_group` writes them, ``last`` (the manifest) after
+    all others.  Returns every path, sorted by name.
+    """
+    out = check_folder(out_dir)
+    return write_group(out, files, last=last, what="generated file")

@@ -41,7 +41,8 @@ LUGRE_NOTE = ("design model: the LuGre linearization at rest restricted to z = q
               "K2 = J wn^2 - sigma0 cancels most of the bristle stiffness, and the loop holds "
               "only deep in presliding (steps far below Fs/sigma0)")
 
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+# Matched with fullmatch: "$" alone would also match before a trailing newline ("vel\n").
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _C_RESERVED = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double",
                "else", "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long",
                "register", "restrict", "return", "short", "signed", "sizeof", "static", "struct",
@@ -50,7 +51,8 @@ _C_RESERVED = {"auto", "break", "case", "char", "const", "continue", "default", 
 
 def check_name(name: str) -> str:
     """``name`` if it is a valid Python module name and C identifier prefix, else raise."""
-    if not _NAME.match(name) or keyword.iskeyword(name) or name in _C_RESERVED:
+    if (not isinstance(name, str) or not _NAME.fullmatch(name) or keyword.iskeyword(name)
+            or name in _C_RESERVED):
         raise ConfigError(f"controller name {name!r} is not a valid identifier; use letters, "
                           "digits and '_', not starting with a digit (for example vel_case4_step)")
     return name

@@ -201,12 +201,14 @@ def test_regenerate_writes_exactly_the_rendered_plan(tmp_path, rendered_plan):
     assert {p.name: p.read_text(encoding="utf-8") for p in tmp_path.iterdir()} == rendered_plan
     report = _stale_report(rendered_plan, tmp_path)
     assert report is None
-    # A file the previous manifest lists but the plan no longer makes is removed; a
-    # file regenerate never made (the user's own) is kept; a second run changes nothing.
+    # A file the previous manifest lists (with the hash of its content) but the plan no
+    # longer makes is removed; a file regenerate never made (the user's own) is kept; a
+    # second run changes nothing.
     (tmp_path / "old_controller.py").write_text("# stale\n")
     (tmp_path / "mine.py").write_text("print(1)\n")
     manifest = json.loads((tmp_path / cg.MANIFEST).read_text())
-    manifest["controllers"]["old_controller"] = {"files": {"old_controller.py": "x"}}
+    manifest["controllers"]["old_controller"] = {
+        "files": {"old_controller.py": hashlib.sha256(b"# stale\n").hexdigest()}}
     (tmp_path / cg.MANIFEST).write_text(json.dumps(manifest))
     cg.regenerate(tmp_path, plan_path=PLAN)
     assert not (tmp_path / "old_controller.py").exists()
@@ -685,12 +687,14 @@ def _one_line_error(capsys, status: int, *needles: str) -> str:
 
 
 def test_missing_output_folder(tmp_path, capsys):
+    """``generate`` creates a missing folder (as ``mkdir -p``); ``regenerate`` does not."""
     missing = tmp_path / "nope"
-    _one_line_error(capsys, main(["generate", VEL, "--out", str(missing)]), str(missing))
-    assert not missing.exists()
     _one_line_error(capsys, main(["regenerate", "--plan", str(PLAN), "--out", str(missing)]),
                     str(missing))
     assert not missing.exists()
+    deep = missing / "deeper"
+    assert main(["generate", VEL, "--out", str(deep), "--name", "vel"]) == 0
+    assert sorted(p.name for p in deep.iterdir()) == ["MANIFEST.json", "vel.c", "vel.h", "vel.py"]
 
 
 def test_output_path_is_a_regular_file(tmp_path, capsys):
