@@ -85,7 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true", help="print JSON")
     g = sub.add_parser("generate", help="emit a standalone controller (Python and C)")
     common(g)
-    g.add_argument("--out", default="generated", help="output folder (must exist; default generated)")
+    g.add_argument("--out", default="generated",
+                   help="output folder, created if missing (default generated)")
     g.add_argument("--lang", default="python,c", help="languages, comma-separated (default python,c)")
     g.add_argument("--name", default=None,
                    help="controller name, a valid identifier (default: the config file's stem)")
@@ -340,8 +341,11 @@ def _cmd_generate(args) -> int:
 
 def _cmd_regenerate(args) -> int:
     from symdesign.codegen.generate import regenerate
-    paths = regenerate(args.out, plan_path=args.plan)
+    kept = []
+    paths = regenerate(args.out, plan_path=args.plan, on_kept=lambda path, why: kept.append((path, why)))
     print(f"regenerated {len(paths)} files in {args.out}")
+    for path, why in kept:
+        print(f"kept {path}, which the plan no longer produces: {why}; delete it if it is not wanted")
     return EXIT_OK
 
 
