@@ -52,3 +52,19 @@ def symdesign_cache_dir(tmp_path_factory):
         os.environ.pop("SYMDESIGN_CACHE_DIR", None)
     else:
         os.environ["SYMDESIGN_CACHE_DIR"] = old
+
+
+@pytest.fixture
+def one_line_error(capsys):
+    """``check(status, *needles)``: the command failed as bad input must: exit status 2 and
+    exactly one stderr line ``symdesign: error: ...`` holding every needle; returns it."""
+    def check(status: int, *needles: str) -> str:
+        err = capsys.readouterr().err
+        assert status == 2, err
+        assert err.startswith("symdesign: error: ") and err.count("\n") == 1, repr(err)
+        assert "Traceback" not in err
+        for n in needles:
+            assert n in err, (n, err)
+        return err
+
+    return check

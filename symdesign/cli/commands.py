@@ -105,12 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     scenario_flags(sm)
     sm.add_argument("--json", action="store_true", help="print the metrics as JSON")
     sm.add_argument("--trace", metavar="FILE.csv", help="write t,r,y,c,u,q,v at each sample kT")
-    sm.add_argument("--plot", metavar="FILE.png", help="plot response and error")
+    sm.add_argument("--plot", metavar="FILE.png", help="plot response and error (.png, .pdf or .svg)")
     cp = sub.add_parser("compare", help="the four cases of the thesis in one figure and table")
     common(cp)
     scenario_flags(cp)
     cp.add_argument("--json", action="store_true", help="print the metrics as JSON")
-    cp.add_argument("--plot", metavar="FILE.png", help="overlay the four cases")
+    cp.add_argument("--plot", metavar="FILE.png", help="overlay the four cases (.png, .pdf or .svg)")
     va = sub.add_parser("validate", help="generated controller against the numeric twin's law")
     common(va)
     va.add_argument("--controller", metavar="FILE.py",
@@ -374,14 +374,15 @@ def _cmd_simulate(args) -> int:
     from symdesign.sim.metrics import metrics
     cfg = load_config(args.config, args.overrides)
     sc = _scenario(args, cfg)
+    _check_outputs(args)                       # a bad --trace or --plot fails before the run
     if args.controller == "generated":
         tr = simulate(cfg, generated_controller(cfg), sc)
     else:
         tr = _baseline_runs(cfg, sc, (args.controller,))[args.controller]
     m = metrics(tr, reference_kind=cfg.reference.kind)
-    if args.trace:
+    if args.trace is not None:
         _write_trace(args.trace, tr)
-    if args.plot:
+    if args.plot is not None:
         from symdesign.sim.plots import plot_response
         what = (f"{cfg.design.friction}, {cfg.design.controller}" if args.controller == "generated"
                 else args.controller)
@@ -399,26 +400,29 @@ def _plant_label(cfg) -> str:
     return "" if cfg.plant.model == "coulomb" else f", {cfg.plant.model} plant"
 
 
+def _check_outputs(args) -> None:
+    """Refuse a ``--trace`` or ``--plot`` that cannot be written (empty, a device, a FIFO,
+    a folder, a missing folder, an unknown figure format) before anything runs."""
+    from symdesign.fileio import check_target
+    if getattr(args, "trace", None) is not None:
+        check_target(args.trace, what="trace")
+    if getattr(args, "plot", None) is not None:
+        from symdesign.sim.plots import check_plot_path
+        check_plot_path(args.plot)
+
+
 def _write_trace(path: str, tr) -> None:
     import csv
     import io
-    from pathlib import Path
 
-    from symdesign.codegen.render import write_atomic
+    from symdesign.fileio import write_text
     from symdesign.sim.trajectory import TRACE_HEADER
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(TRACE_HEADER)
     for row in tr.trace_rows():
         w.writerow([repr(x) for x in row])
-    p = Path(path)
-    if not p.parent.is_dir():
-        raise SymdesignError(f"cannot write the trace {path!r}: the folder {str(p.parent)!r} "
-                             "does not exist")
-    try:
-        write_atomic(p, buf.getvalue())
-    except OSError as exc:
-        raise SymdesignError(f"cannot write the trace {path!r}: {exc.strerror or exc}") from None
+    write_text(path, buf.getvalue(), what="trace")
 
 
 def _cmd_compare(args) -> int:
@@ -428,6 +432,7 @@ def _cmd_compare(args) -> int:
     from symdesign.studies.cases import CASES, case_config
     base = load_config(args.config, args.overrides)
     sc = _scenario(args, base)
+    _check_outputs(args)
     trajs, rows = {}, {}
     for case in CASES:
         cfg = case_config(base, case)
@@ -438,7 +443,7 @@ def _cmd_compare(args) -> int:
         for kind, tr in _baseline_runs(base, sc).items():
             trajs[kind] = tr
             rows[kind] = metrics(tr, reference_kind=base.reference.kind)
-    if args.plot:
+    if args.plot is not None:
         from symdesign.sim.plots import plot_compare
         plot_compare(trajs, args.plot, title=f"{base.design.loop} loop, {base.reference.kind}, "
                      f"disturbance {sc.disturbance}" + _plant_label(base))
@@ -531,12 +536,12 @@ def _add_sweep_parser(sub, *, common, scenario_flags) -> None:
                     help="percent (default: design.overshoot)")
     sw.add_argument("--worst", type=int, default=5, metavar="K", help="worst cases listed per metric")
     sw.add_argument("--json", action="store_true", help="print the summary as JSON")
-    sw.add_argument("--plot", metavar="FILE.png", help="histograms and metrics against parameters")
+    sw.add_argument("--plot", metavar="FILE.png",
+                    help="histograms and metrics against parameters (.png, .pdf or .svg)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _cmd_sweep(args) -> int:
-    from pathlib import Path
 
     from symdesign.sweep.run import SweepSpec, parse_vary, run_sweep
     from symdesign.sweep.summary import format_summary, plot_sweep, summarize
@@ -546,9 +551,7 @@ def _cmd_sweep(args) -> int:
                      overshoot_spec=args.overshoot_spec)
     if args.worst < 0:
         raise SymdesignError(f"--worst {args.worst!r} must be >= 0")
-    if args.plot and not Path(args.plot).parent.is_dir():
-        raise SymdesignError(f"cannot write the plot {args.plot!r}: the folder "
-                             f"{str(Path(args.plot).parent)!r} does not exist")
+    _check_outputs(args)
     try:
         result = run_sweep(spec, out=args.out, workers=args.workers, chunk_size=args.chunk_size,
                            scheduler=args.scheduler, progress=False if args.no_progress else None)
@@ -557,7 +560,7 @@ def _cmd_sweep(args) -> int:
         print(f"symdesign: interrupted{where}", file=sys.stderr)
         return 130
     summary = summarize(result, worst=args.worst)
-    if args.plot:
+    if args.plot is not None:
         plot_sweep(result, args.plot)
     if args.json:
         print(json.dumps(json_safe(summary), indent=2, sort_keys=True))

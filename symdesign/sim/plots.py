@@ -6,10 +6,11 @@ error ``e = r - y``.  :func:`plot_compare` overlays several runs (the four cases
 DESIGN.md §7) on the same two axes, with a legend.
 
 matplotlib is imported inside the functions, so importing symdesign stays light; the
-figures are drawn on an Agg canvas (no display, no pyplot global state).  PNG files
-are written atomically (a temporary file in the target folder, then ``os.replace``)
-and without the matplotlib version in their metadata, so the same run gives the same
-bytes.
+figures are drawn on an Agg canvas (no display, no pyplot global state).  Files (PNG,
+PDF or SVG, by the extension) are written atomically by :mod:`symdesign.fileio` (a
+temporary file in the target folder, then ``os.replace``; only over a regular file)
+and without the matplotlib version or a date in their metadata, so the same run
+gives the same bytes.
 
 Examples
 --------
@@ -33,19 +34,28 @@ True
 
 from __future__ import annotations
 
+import contextlib
 import os
-import secrets
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from symdesign.errors import ConfigError
+from symdesign.fileio import atomic_open, check_target
 from symdesign.sim.trajectory import Trajectory
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["response_figure", "compare_figure", "plot_response", "plot_compare", "save_png"]
+__all__ = ["response_figure", "compare_figure", "plot_response", "plot_compare", "save_png", "save_figure",
+           "check_plot_path", "PLOT_FORMATS"]
+
+#: The figure formats ``--plot`` writes, chosen by the file's extension.
+PLOT_FORMATS = ("png", "pdf", "svg")
+# No tool version nor date in the files: the same run gives the same bytes.
+_METADATA = {"png": {"Software": None},
+             "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+             "svg": {"Creator": None, "Date": None}}
 
 _FIGSIZE = (7.0, 5.0)
 _DPI = 120
@@ -98,45 +108,84 @@ def compare_figure(trajs: Mapping[str, Trajectory], *, title: str | None = None)
 
 
 def plot_response(traj: Trajectory, path: str | os.PathLike[str], *, title: str | None = None) -> Path:
-    """Draw :func:`response_figure` of ``traj`` into the PNG file ``path``; return the path."""
-    target = _writable(path)
-    return save_png(response_figure(traj, title=title), target)
+    """Draw :func:`response_figure` of ``traj`` into ``path`` (PNG, PDF or SVG, by its
+    extension: see :func:`check_plot_path`); return the path."""
+    target, fmt = check_plot_path(path)
+    return save_figure(response_figure(traj, title=title), target, format=fmt)
 
 
 def plot_compare(
     trajs: Mapping[str, Trajectory], path: str | os.PathLike[str], *, title: str | None = None
 ) -> Path:
     """Draw :func:`compare_figure` of the named runs (e.g. ``"case 1"``..``"case 4"``) into ``path``."""
-    target = _writable(path)
-    return save_png(compare_figure(trajs, title=title), target)
+    target, fmt = check_plot_path(path)
+    return save_figure(compare_figure(trajs, title=title), target, format=fmt)
+
+
+def check_plot_path(path: str | os.PathLike[str]) -> tuple[Path, str]:
+    """``(path, format)`` if a figure may be written to ``path``, else raise.
+
+    The format is the extension's, one of :data:`PLOT_FORMATS` (any case); the folder
+    must exist and the target be absent or a regular file
+    (:func:`symdesign.fileio.check_target`).  Call it before a long computation, so a
+    bad ``--plot`` fails at once.
+
+    Raises
+    ------
+    ConfigError
+        Naming the path and what would be valid.
+
+    Examples
+    --------
+    >>> check_plot_path("step.svg")
+    (PosixPath('step.svg'), 'svg')
+    >>> check_plot_path("step.jpg")
+    Traceback (most recent call last):
+    ...
+    symdesign.errors.ConfigError: cannot write the plot 'step.jpg': unknown extension '.jpg'; \
+give a file name ending in .png, .pdf or .svg
+    """
+    target = check_target(path, what="plot")
+    ext = target.suffix.lower()
+    if ext.lstrip(".") not in PLOT_FORMATS:
+        got = f"unknown extension {target.suffix!r}" if target.suffix else "no extension"
+        raise ConfigError(f"cannot write the plot {str(target)!r}: {got}; give a file name ending in "
+                          + ", ".join(f".{f}" for f in PLOT_FORMATS[:-1]) + f" or .{PLOT_FORMATS[-1]}")
+    return target, ext.lstrip(".")
 
 
 def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically, with deterministic metadata.
 
     The bytes go to a temporary file in the same folder, which then replaces ``path``
-    in one step, so a reader never sees a half-written file.  Raises
-    :class:`~symdesign.errors.ConfigError` when the folder does not exist.
+    in one step, so a reader never sees a half-written file
+    (:func:`symdesign.fileio.atomic_open`).  Raises
+    :class:`~symdesign.errors.ConfigError` when the folder does not exist or ``path``
+    is not a regular file (a device, a FIFO, a folder).
     """
-    target = _writable(path)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    # os.open with 0o666 lets the umask decide the permissions, like a plain open().
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=_DPI, metadata={"Software": None})
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return target
+    return save_figure(fig, path, format="png")
 
 
-def _writable(path: str | os.PathLike[str]) -> Path:
-    target = Path(path)
-    folder = target.parent
-    if not folder.is_dir():
-        raise ConfigError(f"cannot write the plot {str(target)!r}: the folder {str(folder)!r} does not exist")
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, format: str | None = None) -> Path:
+    """Write ``fig`` to ``path`` atomically as ``format`` (default: by the extension), with
+    deterministic metadata: the same figure gives the same bytes.
+
+    ``format`` is one of :data:`PLOT_FORMATS`; see :func:`save_png` for the writing.
+    """
+    if format is None:
+        target, format = check_plot_path(path)
+    elif format not in PLOT_FORMATS:
+        raise ConfigError(f"unknown plot format {format!r}; choose one of {', '.join(PLOT_FORMATS)}")
+    else:
+        target = check_target(path, what="plot")
+    with contextlib.ExitStack() as stack:
+        if format == "svg":
+            # SVG element ids are salted with a random UUID unless a salt is set.
+            import matplotlib
+
+            stack.enter_context(matplotlib.rc_context({"svg.hashsalt": "symdesign"}))
+        fh = stack.enter_context(atomic_open(target, what="plot"))
+        fig.savefig(fh, format=format, dpi=_DPI, metadata=_METADATA[format])
     return target
 
 

@@ -148,6 +148,8 @@ def sweep_figure(result: SweepResult) -> Figure:
 
 
 def plot_sweep(result: SweepResult, path: str | os.PathLike[str]) -> Path:
-    """Draw :func:`sweep_figure` into the PNG file ``path`` (atomically); return the path."""
-    from symdesign.sim.plots import save_png
-    return save_png(sweep_figure(result), path)
+    """Draw :func:`sweep_figure` into ``path`` (PNG, PDF or SVG by its extension, atomically);
+    return the path."""
+    from symdesign.sim.plots import check_plot_path, save_figure
+    target, fmt = check_plot_path(path)
+    return save_figure(sweep_figure(result), target, format=fmt)

@@ -34,15 +34,6 @@ PLAN = ROOT / "examples" / "generated.toml"
 VEL = str(ROOT / "examples" / "velocity_settling.toml")
 
 
-def _one_line_error(capsys, status: int, *needles: str) -> str:
-    err = capsys.readouterr().err
-    assert status == 2, err
-    assert err.startswith("symdesign: error: ") and err.count("\n") == 1, repr(err)
-    for n in needles:
-        assert n in err, (n, err)
-    return err
-
-
 def _snapshot(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): (p.read_bytes() if p.is_file() else b"<dir>")
             for p in sorted(folder.rglob("*"))}
@@ -53,7 +44,7 @@ def _sha(data: bytes) -> str:
 
 
 # ================================================================ 1. the manifest's paths
-def test_regenerate_refuses_manifest_paths_outside_the_folder(tmp_path, capsys):
+def test_regenerate_refuses_manifest_paths_outside_the_folder(tmp_path, one_line_error):
     """The reproducer: ``../victim`` and an absolute path were deleted, exit status 0."""
     out = tmp_path / "out"
     out.mkdir()
@@ -66,11 +57,11 @@ def test_regenerate_refuses_manifest_paths_outside_the_folder(tmp_path, capsys):
         (out / cg.MANIFEST).write_text(json.dumps({"controllers": {"x": {"files": listed}}}))
         before = _snapshot(tmp_path)
         status = main(["regenerate", "--plan", str(PLAN), "--out", str(out)])
-        _one_line_error(capsys, status, cg.MANIFEST, "not inside the folder", next(iter(listed)))
+        one_line_error(status, cg.MANIFEST, "not inside the folder", next(iter(listed)))
         assert _snapshot(tmp_path) == before
         assert victim.read_text() == victim2.read_text() == "precious\n"
         # generate reads the same manifest (to keep its entries) and refuses it too.
-        _one_line_error(capsys, main(["generate", VEL, "--out", str(out), "--name", "vel"]), cg.MANIFEST)
+        one_line_error(main(["generate", VEL, "--out", str(out), "--name", "vel"]), cg.MANIFEST)
         assert _snapshot(tmp_path) == before
 
 
@@ -89,13 +80,13 @@ def test_regenerate_refuses_manifest_paths_outside_the_folder(tmp_path, capsys):
     (b'{"controllers": {"a": {"files": {"./vel.py": "0"}}}}', ["'./vel.py'"]),
 ])
 @pytest.mark.parametrize("command", ["generate", "regenerate"])
-def test_a_manifest_symdesign_cannot_use_is_a_one_line_error(tmp_path, capsys, content, words, command):
+def test_a_manifest_symdesign_cannot_use_is_a_one_line_error(tmp_path, one_line_error, content, words, command):
     (tmp_path / cg.MANIFEST).write_bytes(content)
     (tmp_path / "vel.py").write_text("# mine\n")
     before = _snapshot(tmp_path)
     argv = (["generate", VEL, "--name", "vel"] if command == "generate"
             else ["regenerate", "--plan", str(PLAN)])
-    _one_line_error(capsys, main([*argv, "--out", str(tmp_path)]), str(tmp_path / cg.MANIFEST), *words)
+    one_line_error(main([*argv, "--out", str(tmp_path)]), str(tmp_path / cg.MANIFEST), *words)
     assert _snapshot(tmp_path) == before
 
 
@@ -130,15 +121,15 @@ def test_regenerate_removes_only_stale_files_it_generated(tmp_path, capsys):
 
 
 # ============================================================== 2. validate before writing
-def test_a_target_that_is_a_folder_writes_nothing(tmp_path, capsys):
+def test_a_target_that_is_a_folder_writes_nothing(tmp_path, one_line_error):
     """The reproducer: the manifest listed three files next to one new ``vel.c``."""
     (tmp_path / "vel.h").mkdir()
-    _one_line_error(capsys, main(["generate", VEL, "--out", str(tmp_path), "--name", "vel"]),
+    one_line_error(main(["generate", VEL, "--out", str(tmp_path), "--name", "vel"]),
                     str(tmp_path / "vel.h"), "folder", "not a regular file")
     assert _snapshot(tmp_path) == {"vel.h": b"<dir>"}
 
 
-def test_a_name_too_long_for_the_file_system_writes_nothing(tmp_path, capsys):
+def test_a_name_too_long_for_the_file_system_writes_nothing(tmp_path, capsys, one_line_error):
     limit = name_max(tmp_path)
     # 240 characters: the files fit (their temporaries' names are shortened); all or nothing.
     long_name = "v" * 240
@@ -151,14 +142,14 @@ def test_a_name_too_long_for_the_file_system_writes_nothing(tmp_path, capsys):
     # One more than the file system allows for NAME.py: refused, and the folder is not made.
     too_long = "v" * (limit - 2)
     capsys.readouterr()
-    _one_line_error(capsys, main(["generate", VEL, "--out", str(tmp_path / "no"), "--name", too_long]),
+    one_line_error(main(["generate", VEL, "--out", str(tmp_path / "no"), "--name", too_long]),
                     f"at most {limit}", "--name")
     assert not (tmp_path / "no").exists()
 
 
 @pytest.mark.parametrize("name", ["vel\n", "vel\r", "\nvel", "vel\x00", "vél\n"])
-def test_a_name_with_a_trailing_newline_is_refused(tmp_path, capsys, name):
-    _one_line_error(capsys, main(["generate", VEL, "--out", str(tmp_path), "--name", name]),
+def test_a_name_with_a_trailing_newline_is_refused(tmp_path, one_line_error, name):
+    one_line_error(main(["generate", VEL, "--out", str(tmp_path), "--name", name]),
                     repr(name), "identifier")
     assert list(tmp_path.iterdir()) == []
 
@@ -182,42 +173,42 @@ def test_vary_ranges_are_matched_whole():
     (b'[[controller]]\nname = "v\\n"\nconfig = "velocity_settling.toml"\n', ["'v\\n'", "identifier"]),
     (b'title = "x"\n', ["title", "[[controller]]"]),
 ])
-def test_a_bad_plan_is_a_one_line_error_and_writes_nothing(tmp_path, capsys, content, words):
+def test_a_bad_plan_is_a_one_line_error_and_writes_nothing(tmp_path, one_line_error, content, words):
     plan_file = tmp_path / "plan.toml"
     plan_file.write_bytes(content)
     # Next to the examples, so that a config path would resolve.
     (tmp_path / "velocity_settling.toml").write_bytes(Path(VEL).read_bytes())
     out = tmp_path / "out"
     out.mkdir()
-    _one_line_error(capsys, main(["regenerate", "--plan", str(plan_file), "--out", str(out)]),
+    one_line_error(main(["regenerate", "--plan", str(plan_file), "--out", str(out)]),
                     str(plan_file), *words)
     assert list(out.iterdir()) == []
 
 
-def test_a_plan_that_is_a_folder_is_a_one_line_error(tmp_path, capsys):
+def test_a_plan_that_is_a_folder_is_a_one_line_error(tmp_path, one_line_error):
     out = tmp_path / "out"
     out.mkdir()
-    _one_line_error(capsys, main(["regenerate", "--plan", str(tmp_path), "--out", str(out)]),
+    one_line_error(main(["regenerate", "--plan", str(tmp_path), "--out", str(out)]),
                     str(tmp_path), "is a folder")
     assert list(out.iterdir()) == []
 
 
-def test_output_folder_is_created_and_a_file_or_empty_path_refused(tmp_path, capsys):
+def test_output_folder_is_created_and_a_file_or_empty_path_refused(tmp_path, capsys, one_line_error):
     out = tmp_path / "a" / "b"
     assert main(["generate", VEL, "--out", str(out), "--name", "vel"]) == 0
     assert sorted(p.name for p in out.iterdir()) == [cg.MANIFEST, "vel.c", "vel.h", "vel.py"]
     capsys.readouterr()
     (tmp_path / "file").write_text("keep\n")
-    _one_line_error(capsys, main(["generate", VEL, "--out", str(tmp_path / "file"), "--name", "vel"]),
+    one_line_error(main(["generate", VEL, "--out", str(tmp_path / "file"), "--name", "vel"]),
                     "is a file")
-    _one_line_error(capsys, main(["generate", VEL, "--out", str(tmp_path / "file" / "sub"),
+    one_line_error(main(["generate", VEL, "--out", str(tmp_path / "file" / "sub"),
                                   "--name", "vel"]), str(tmp_path / "file" / "sub"))
     assert (tmp_path / "file").read_text() == "keep\n"
     cwd = os.getcwd()
     os.chdir(tmp_path / "a")
     try:
         for argv in (["generate", VEL, "--name", "vel"], ["regenerate", "--plan", str(PLAN)]):
-            _one_line_error(capsys, main([*argv, "--out", ""]), "empty")
+            one_line_error(main([*argv, "--out", ""]), "empty")
     finally:
         os.chdir(cwd)
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["b"]
