@@ -45,6 +45,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -65,6 +66,7 @@ import numpy as np
 
 from symdesign.config import Config, config_from_dict
 from symdesign.errors import ConfigError, ParameterError, SymdesignError
+from symdesign.fileio import FILE_MODE, atomic_open, check_target, folder_lock, write_text
 from symdesign.sim.exact import Scenario, SimulationError, simulate
 from symdesign.sim.metrics import METRIC_KEYS, metrics
 
@@ -97,7 +99,8 @@ class Vary:
         return {"name": self.name, "lo": self.lo, "hi": self.hi}
 
 
-_PERCENT = re.compile(r"^(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%$")
+# Matched with fullmatch ("$" alone would also match before a trailing newline).
+_PERCENT = re.compile(r"(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%")
 
 
 def parse_vary(text: str, cfg: Config) -> Vary:
@@ -125,7 +128,7 @@ def parse_vary(text: str, cfg: Config) -> Vary:
         raise ConfigError(f"--vary {text!r}: unknown parameter {name!r}; valid names are "
                           + ", ".join(VARY_NAMES))
     nominal = float(getattr(cfg.plant, name))
-    m = _PERCENT.match(rng)
+    m = _PERCENT.fullmatch(rng)
     try:
         if m:
             pct = float(m.group(1))
@@ -307,7 +310,11 @@ def _read_journal(path: Path, cols: Sequence[str]) -> list[tuple]:
             fh.flush()
             os.fsync(fh.fileno())
         data = data[:cut]
-    lines = data.decode("utf-8").splitlines()
+    try:
+        lines = data.decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{str(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start}), so not a "
+                         "sweep table; choose another --out or delete it") from None
     header = _line(cols).rstrip("\n")
     if not lines:
         return []
@@ -373,15 +380,18 @@ def _read_meta(out: Path) -> dict[str, Any] | None:
     if not p.is_file():
         return None
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
+        data = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise SweepError(f"cannot read the sweep metadata {str(p)!r}: {exc}; delete it and the "
                          "table to start again") from None
+    if not isinstance(data, dict) or not isinstance(data.get("columns"), list):
+        raise SweepError(f"the sweep metadata {str(p)!r} is not an object with the table's columns; "
+                         "delete it and the table to start again")
+    return data
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    from symdesign.codegen.render import write_atomic
-    write_atomic(path, text)
+    write_text(path, text, what="sweep file")
 
 
 def _write_meta(out: Path, meta: dict[str, Any], *, complete: bool) -> None:
@@ -394,10 +404,8 @@ def _write_final(out: Path, cols: Sequence[str], rows: list[tuple]) -> None:
         pd = _pandas_parquet()
         frame = pd.DataFrame([[(np.nan if v is None else v) if c != "error" else v
                                for c, v in zip(cols, r)] for r in rows], columns=list(cols))
-        tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-        frame.to_parquet(tmp, index=False)
-        os.replace(tmp, out)
-        _journal_path(out).unlink(missing_ok=True)
+        with atomic_open(out, what="table") as fh:
+            frame.to_parquet(fh, index=False)
     else:
         _write_text_atomic(out, "".join(_line(r) for r in [tuple(cols), *rows]))
 
@@ -406,7 +414,9 @@ class _Journal:
     """Appends whole lines, flushed and fsynced, so an interruption loses at most a chunk."""
 
     def __init__(self, path: Path, cols: Sequence[str], fresh: bool):
-        self._fh = open(path, "w" if fresh else "a", encoding="utf-8", newline="")
+        # Never through a link nor into a FIFO or device (checked before, and O_NOFOLLOW here).
+        self._fh = open(path, "w" if fresh else "a", encoding="utf-8", newline="",
+                        opener=lambda p, flags: os.open(p, flags | os.O_NOFOLLOW | os.O_CLOEXEC, FILE_MODE))
         if fresh:
             self.append([tuple(cols)])
 
@@ -529,8 +539,37 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
     Raises
     ------
     SweepError
-        ``out`` belongs to a different sweep, Dask is missing or unreachable.
+        ``out`` belongs to a different sweep or another sweep is writing it, ``out`` (or its
+        sidecar or journal) is not a regular file, Dask is missing or unreachable.
     """
+    if out is not None:
+        # One writer per table: a second sweep into the same --out fails at once.
+        target = _check_table_paths(out)
+        with contextlib.ExitStack() as stack:
+            try:
+                stack.enter_context(folder_lock(target.parent, name=f".{target.name}.lock", timeout=0,
+                                                what=f"the table {str(target)!r}"))
+            except ConfigError as exc:
+                raise SweepError(str(exc)) from None
+            return _run_sweep(spec, out=out, workers=workers, chunk_size=chunk_size,
+                              scheduler=scheduler, progress=progress)
+    return _run_sweep(spec, out=out, workers=workers, chunk_size=chunk_size, scheduler=scheduler,
+                      progress=progress)
+
+
+def _check_table_paths(out: str | os.PathLike[str]) -> Path:
+    """``out`` as a Path if the table, its sidecar and its journal may be written, else raise."""
+    try:
+        target = check_target(out, what="table")
+        check_target(_meta_path(target), what="sweep metadata")
+        # The journal is appended to in place, so not even a link to a regular file will do.
+        check_target(_journal_path(target), what="table", symlinks=False)
+    except ConfigError as exc:
+        raise SweepError(str(exc)) from None
+    return target
+
+
+def _run_sweep(spec: SweepSpec, *, out, workers, chunk_size, scheduler, progress) -> SweepResult:
     t0 = time.perf_counter()
     cols = columns(spec)
     meta = spec.metadata()
@@ -543,9 +582,7 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
     if chunk_size is not None and chunk_size < 1:
         raise ParameterError(f"--chunk-size {chunk_size!r} must be a whole number >= 1")
     if out_path is not None:
-        if not out_path.parent.is_dir():
-            raise SweepError(f"cannot write the table {str(out_path)!r}: the folder "
-                             f"{str(out_path.parent)!r} does not exist")
+        _check_table_paths(out_path)
         if out_path.suffix == ".parquet":
             _pandas_parquet()
         old = _read_meta(out_path)
@@ -608,5 +645,9 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
     if out_path is not None and (missing or not _read_meta(out_path).get("complete")):
         _write_final(out_path, cols, rows)
         _write_meta(out_path, meta, complete=True)
+    if out_path is not None and _journal_path(out_path) != out_path:
+        # Only once the sidecar says the table is complete: killed before, a rerun resumes
+        # from the journal instead of starting again.
+        _journal_path(out_path).unlink(missing_ok=True)
     return SweepResult(spec=spec, columns=cols, rows=rows, computed=len(missing),
                        seconds=time.perf_counter() - t0, out=None if out is None else str(out))
