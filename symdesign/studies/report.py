@@ -18,7 +18,8 @@ one folder:
 
 :func:`report_context` is the plain-data seam: a JSON-safe dict that is both
 ``report.json`` and the template's input, so the page shows nothing the data does not
-hold.  Every file is written atomically; the same inputs give the same bytes.
+hold.  Every file is written atomically (:mod:`symdesign.fileio`: only over regular files,
+under the folder's lock); the same inputs give the same bytes.
 
 Examples
 --------
@@ -40,6 +41,7 @@ import base64
 import functools
 import json
 import math
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from importlib import metadata
@@ -49,6 +51,7 @@ from typing import Any
 import jinja2
 
 from symdesign.errors import ConfigError
+from symdesign.fileio import check_target, folder_lock, inside, write_group
 from symdesign.jsonsafe import json_safe
 from symdesign.sim.metrics import METRIC_KEYS
 from symdesign.studies.chapter3 import BASE_CONFIGS, RunResult, ScenarioSpec, base_config, run_grid, scenario_grid
@@ -139,23 +142,24 @@ def write_report(report: Report, out_dir: str | Path) -> list[Path]:
     The folder is created if needed.  Returns the paths written.  Raises
     :class:`~symdesign.errors.ConfigError` when ``out_dir`` is a file or cannot be made.
     """
-    from symdesign.codegen.render import write_atomic
     from symdesign.sim.plots import compare_figure, save_png
 
     out = prepare_out_dir(out_dir)
-    written, images = [], {}
-    for spec in report.scenarios:
-        trajs = {f"case {case}": res.trajectory for case, res in sorted(report.results[spec.key].items())}
-        path = save_png(compare_figure(trajs, title=spec.title), out / "figures" / f"{spec.key}.png")
-        images[spec.key] = base64.b64encode(path.read_bytes()).decode("ascii")
-        written.append(path)
-    ctx = report.context
-    html = _environment().get_template("report.html.jinja").render(
-        report=ctx, images=images, raw=_raw_metrics(report))
-    for name, text in (("report.json", json.dumps(ctx, indent=2, sort_keys=True) + "\n"),
-                       ("report.html", html)):
-        write_atomic(out / name, text)
-        written.append(out / name)
+    figures = {spec.key: inside(out, f"figures/{spec.key}.png", what="figure") for spec in report.scenarios}
+    with folder_lock(out):                      # two reports into one folder: one after the other
+        for path in figures.values():           # every target checked before anything is written
+            check_target(path, what="report figure")
+        written, images = [], {}
+        for spec in report.scenarios:
+            trajs = {f"case {case}": res.trajectory for case, res in sorted(report.results[spec.key].items())}
+            path = save_png(compare_figure(trajs, title=spec.title), figures[spec.key])
+            images[spec.key] = base64.b64encode(path.read_bytes()).decode("ascii")
+            written.append(path)
+        ctx = report.context
+        html = _environment().get_template("report.html.jinja").render(
+            report=ctx, images=images, raw=_raw_metrics(report))
+        written += write_group(out, {"report.json": json.dumps(ctx, indent=2, sort_keys=True) + "\n",
+                                     "report.html": html}, last="report.html", what="report file")
     return written
 
 
@@ -176,6 +180,8 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
     Called before any simulation runs (by ``symdesign report``), so a bad ``--out``
     fails at once, and again by :func:`write_report`.
     """
+    if not os.fspath(out_dir):
+        raise ConfigError("the report folder path is empty; give a folder (it is created if missing)")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"report folder {str(out)!r} is a file; give a folder (it is created if missing)")
@@ -183,6 +189,8 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
         (out / "figures").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"cannot create the report folder {str(out)!r}: {exc.strerror or exc}") from None
+    for name in REPORT_FILES:                  # a folder, a FIFO... in the way fails now, not after the runs
+        check_target(out / name, what="report file")
     return out
 
 
