@@ -108,6 +108,16 @@ def _text(path: str | os.PathLike[str]) -> str:
     return os.fsdecode(os.fspath(path))
 
 
+def _given(path: str | os.PathLike[str], what: str, give: str) -> str:
+    """``path`` as text; an empty one or one with a NUL is refused (``give``: what to give)."""
+    text = _text(path)
+    if not text:
+        raise WriteError(f"the {what} path is empty; {give}")
+    if "\0" in text:
+        raise WriteError(f"the {what} path {text!r} contains a NUL character; {give}")
+    return text
+
+
 def name_max(folder: str | os.PathLike[str]) -> int:
     """The longest file name (in bytes) the file system of ``folder`` allows.
 
@@ -160,11 +170,7 @@ not a regular file; give the path of a new file or of a regular file to replace
     ...
     symdesign.fileio.WriteError: the trace path is empty; give a file name
     """
-    text = _text(path)
-    if not text:
-        raise WriteError(f"the {what} path is empty; give a file name")
-    if "\0" in text:
-        raise WriteError(f"the {what} path {text!r} contains a NUL character; give a file name")
+    text = _given(path, what, "give a file name")
     p = Path(text)
     folder = p.parent
     if not folder.is_dir():
@@ -205,11 +211,7 @@ def check_folder(folder: str | os.PathLike[str], *, what: str = "output folder",
     ...
     symdesign.fileio.WriteError: the output folder path is empty; give a folder (for example generated)
     """
-    text = _text(folder)
-    if not text:
-        raise WriteError(f"the {what} path is empty; give a folder (for example generated)")
-    if "\0" in text:
-        raise WriteError(f"the {what} path {text!r} contains a NUL character; give a folder")
+    text = _given(folder, what, "give a folder (for example generated)")
     p = Path(text)
     try:
         st = os.stat(p)
