@@ -408,13 +408,22 @@ def _os_error(path: Path, what: str, exc: OSError) -> WriteError:
 # ----------------------------------------------------------------------------- writing
 
 def _unchanged(path: Path, data: bytes) -> bool:
+    """Whether ``path`` is a regular file (or a link to one) holding exactly ``data``."""
     try:
-        if os.stat(path).st_size != len(data):
+        # O_NONBLOCK: a FIFO put there since the check must not hang the read.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError:
+        return False
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size != len(data):
             return False
-        with open(path, "rb") as fh:
+        with os.fdopen(fd, "rb", closefd=False) as fh:
             return fh.read() == data
     except OSError:
         return False
+    finally:
+        os.close(fd)
 
 
 class _Pending:

@@ -300,15 +300,17 @@ def _parse(fields: list[str], cols: Sequence[str]) -> tuple:
     return tuple(out)
 
 
-def _read_journal(path: Path, cols: Sequence[str]) -> list[tuple]:
-    """The rows of a CSV journal; a half-written last line is cut off the file."""
+def _read_journal(path: Path, cols: Sequence[str], *, repair: bool = True) -> list[tuple]:
+    """The rows of a CSV journal; a half-written last line is dropped (and, with ``repair``,
+    cut off the file, which the sweep then appends to: never through a link)."""
     data = path.read_bytes()
     if data and not data.endswith(b"\n"):
         cut = data.rfind(b"\n") + 1
-        with open(path, "r+b") as fh:
-            fh.truncate(cut)
-            fh.flush()
-            os.fsync(fh.fileno())
+        if repair:
+            with open(path, "r+b", opener=lambda p, flags: os.open(p, flags | os.O_NOFOLLOW)) as fh:
+                fh.truncate(cut)
+                fh.flush()
+                os.fsync(fh.fileno())
         data = data[:cut]
     try:
         lines = data.decode("utf-8").splitlines()
@@ -341,7 +343,7 @@ def read_table(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], list[tupl
         df = _pandas_parquet().read_parquet(p)
         rows = [_from_frame(r, cols) for r in df.itertuples(index=False, name=None)]
     else:
-        rows = _read_journal(p, cols)
+        rows = _read_journal(p, cols, repair=False)          # reading never changes the table
     return cols, rows
 
 
