@@ -288,6 +288,15 @@ def regenerate(out_dir: str | Path = "generated", *, plan_path: str | Path = PLA
     folder...) is kept and passed to ``on_kept(path, reason)`` (default: a
     :class:`UserWarning`).  No other file is touched; every path the manifest lists
     must lie inside ``out_dir``, else nothing is.
+
+    >>> import json, tempfile
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     _ = Path(out, MANIFEST).write_text(json.dumps({"controllers": {"x": {"files": {"../v": "0"}}}}))
+    ...     try:
+    ...         regenerate(out)
+    ...     except ConfigError as exc:
+    ...         print(str(exc).split("; ")[0].replace(out, "OUT"))
+    'OUT/MANIFEST.json' lists the file '../v' for 'x', which is not inside the folder 'OUT'
     """
     files = render_plan(plan_path)
     out = _out_folder(out_dir, files, create=False)

@@ -156,6 +156,11 @@ def write_atomic(path: str | os.PathLike[str], text: str) -> bool:
 
     A thin alias of :func:`symdesign.fileio.write_text`: ``path`` must be absent or a
     regular file, else :class:`~symdesign.fileio.WriteError` (a ``ConfigError``).
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     write_atomic(Path(folder, "x.py"), "x = 1\\n"), write_atomic(Path(folder, "x.py"), "x = 1\\n")
+    (True, False)
     """
     return write_text(path, text)
 
@@ -168,6 +173,11 @@ def write_files(files: dict[str, str], out_dir: str | os.PathLike[str], *, last:
     and every target be absent or a regular file before anything is written; then
     :func:`symdesign.fileio.write_group` writes them, ``last`` (the manifest) after
     all others.  Returns every path, sorted by name.
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     [p.name for p in write_files({"b.py": "", "a.py": "", "INDEX": "a b"}, folder, last="INDEX")]
+    ['INDEX', 'a.py', 'b.py']
     """
     out = check_folder(out_dir)
     return write_group(out, files, last=last, what="generated file")

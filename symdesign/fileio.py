@@ -503,8 +503,31 @@ def write_bytes(path: str | os.PathLike[str], data: bytes, *, what: str = "file"
                 skip_unchanged: bool = True, symlinks: bool = True) -> bool:
     """Write ``data`` to ``path`` atomically; ``False`` (and no write) when it already holds them.
 
-    Raises :class:`WriteError` when the target may not be written (:func:`check_target`)
-    or the write fails.
+    Parameters
+    ----------
+    path
+        The target: absent, a regular file, or (with ``symlinks``) a link to one, which
+        is then replaced by the new file.
+    data
+        The new content.
+    what
+        What the file is, for messages (``"trace"``, ``"plot"``...).
+    skip_unchanged
+        Leave a file that already holds ``data`` alone (its modification time too).
+
+    Raises
+    ------
+    WriteError
+        The target may not be written (:func:`check_target`) or the write failed; the
+        previous file is then intact and no temporary is left.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = os.path.join(folder, "t.bin")
+    ...     write_bytes(path, b"1"), write_bytes(path, b"1"), write_bytes(path, b"2")
+    (True, False, True)
     """
     target = check_target(path, what=what, symlinks=symlinks)
     if skip_unchanged and _unchanged(target, data):
@@ -519,7 +542,13 @@ def write_text(path: str | os.PathLike[str], text: str, *, what: str = "file",
     """Write ``text`` (UTF-8, ``\\n`` line ends as given) to ``path`` atomically.
 
     ``False`` (and no write) when the file already holds exactly that text.  See
-    :func:`write_bytes`.
+    :func:`write_bytes` for the parameters and errors.
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = os.path.join(folder, "t.csv")
+    ...     write_text(path, "t,y\\n0,1\\n"), open(path).read()
+    (True, 't,y\\n0,1\\n')
     """
     return write_bytes(path, text.encode("utf-8"), what=what, skip_unchanged=skip_unchanged,
                        symlinks=symlinks)

@@ -171,6 +171,13 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, format: str | None
     deterministic metadata: the same figure gives the same bytes.
 
     ``format`` is one of :data:`PLOT_FORMATS`; see :func:`save_png` for the writing.
+
+    >>> import tempfile
+    >>> from matplotlib.figure import Figure
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = save_figure(Figure(), os.path.join(folder, "empty.svg"))
+    ...     path.read_bytes()[:5]
+    b'<?xml'
     """
     if format is None:
         target, format = check_plot_path(path)
