@@ -45,6 +45,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -65,6 +66,7 @@ import numpy as np
 
 from symdesign.config import Config, config_from_dict
 from symdesign.errors import ConfigError, ParameterError, SymdesignError
+from symdesign.fileio import FILE_MODE, atomic_open, check_target, folder_lock, write_text
 from symdesign.sim.exact import Scenario, SimulationError, simulate
 from symdesign.sim.metrics import METRIC_KEYS, metrics
 
@@ -100,7 +102,8 @@ class Vary:
         return {"name": self.name, "lo": self.lo, "hi": self.hi}
 
 
-_PERCENT = re.compile(r"^(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%$")
+# Matched with fullmatch ("$" alone would also match before a trailing newline).
+_PERCENT = re.compile(r"(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%")
 
 
 def parse_vary(text: str, cfg: Config) -> Vary:
@@ -128,7 +131,7 @@ def parse_vary(text: str, cfg: Config) -> Vary:
         raise ConfigError(f"--vary {text!r}: unknown parameter {name!r}; valid names are "
                           + ", ".join(VARY_NAMES))
     nominal = float(getattr(cfg.plant, name))
-    m = _PERCENT.match(rng)
+    m = _PERCENT.fullmatch(rng)
     try:
         if m:
             pct = float(m.group(1))
@@ -312,15 +315,17 @@ def _parse(fields: list[str], cols: Sequence[str], where: str = "") -> tuple:
     return tuple(out)
 
 
-def _read_journal(path: Path, cols: Sequence[str]) -> list[tuple]:
-    """The rows of a CSV journal; a half-written last line is cut off the file."""
+def _read_journal(path: Path, cols: Sequence[str], *, repair: bool = True) -> list[tuple]:
+    """The rows of a CSV journal; a half-written last line is dropped (and, with ``repair``,
+    cut off the file, which the sweep then appends to: never through a link)."""
     data = path.read_bytes()
     if data and not data.endswith(b"\n"):
         cut = data.rfind(b"\n") + 1
-        with open(path, "r+b") as fh:
-            fh.truncate(cut)
-            fh.flush()
-            os.fsync(fh.fileno())
+        if repair:
+            with open(path, "r+b", opener=lambda p, flags: os.open(p, flags | os.O_NOFOLLOW)) as fh:
+                fh.truncate(cut)
+                fh.flush()
+                os.fsync(fh.fileno())
         data = data[:cut]
     try:
         lines = data.decode("utf-8").splitlines()
@@ -353,7 +358,7 @@ def read_table(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], list[tupl
         df = _pandas_parquet().read_parquet(p)
         rows = [_from_frame(r, cols) for r in df.itertuples(index=False, name=None)]
     else:
-        rows = _read_journal(p, cols)
+        rows = _read_journal(p, cols, repair=False)          # reading never changes the table
     return cols, rows
 
 
@@ -403,8 +408,7 @@ def _read_meta(out: Path) -> dict[str, Any] | None:
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    from symdesign.codegen.render import write_atomic
-    write_atomic(path, text)
+    write_text(path, text, what="sweep file")
 
 
 def _write_meta(out: Path, meta: dict[str, Any], *, complete: bool) -> None:
@@ -417,10 +421,8 @@ def _write_final(out: Path, cols: Sequence[str], rows: list[tuple]) -> None:
         pd = _pandas_parquet()
         frame = pd.DataFrame([[(np.nan if v is None else v) if c != "error" else v
                                for c, v in zip(cols, r)] for r in rows], columns=list(cols))
-        tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-        frame.to_parquet(tmp, index=False)
-        os.replace(tmp, out)
-        _journal_path(out).unlink(missing_ok=True)
+        with atomic_open(out, what="table") as fh:
+            frame.to_parquet(fh, index=False)
     else:
         _write_text_atomic(out, "".join(_line(r) for r in [tuple(cols), *rows]))
 
@@ -429,7 +431,9 @@ class _Journal:
     """Appends whole lines, flushed and fsynced, so an interruption loses at most a chunk."""
 
     def __init__(self, path: Path, cols: Sequence[str], fresh: bool):
-        self._fh = open(path, "w" if fresh else "a", encoding="utf-8", newline="")
+        # Never through a link nor into a FIFO or device (checked before, and O_NOFOLLOW here).
+        self._fh = open(path, "w" if fresh else "a", encoding="utf-8", newline="",
+                        opener=lambda p, flags: os.open(p, flags | os.O_NOFOLLOW | os.O_CLOEXEC, FILE_MODE))
         if fresh:
             self.append([tuple(cols)])
 
@@ -641,8 +645,37 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
     Raises
     ------
     SweepError
-        ``out`` belongs to a different sweep, Dask is missing or unreachable.
+        ``out`` belongs to a different sweep or another sweep is writing it, ``out`` (or its
+        sidecar or journal) is not a regular file, Dask is missing or unreachable.
     """
+    if out is not None:
+        # One writer per table: a second sweep into the same --out fails at once.
+        target = _check_table_paths(out)
+        with contextlib.ExitStack() as stack:
+            try:
+                stack.enter_context(folder_lock(target.parent, name=f".{target.name}.lock", timeout=0,
+                                                what=f"the table {str(target)!r}"))
+            except ConfigError as exc:
+                raise SweepError(str(exc)) from None
+            return _run_sweep(spec, out=out, workers=workers, chunk_size=chunk_size,
+                              scheduler=scheduler, progress=progress)
+    return _run_sweep(spec, out=out, workers=workers, chunk_size=chunk_size, scheduler=scheduler,
+                      progress=progress)
+
+
+def _check_table_paths(out: str | os.PathLike[str]) -> Path:
+    """``out`` as a Path if the table, its sidecar and its journal may be written, else raise."""
+    try:
+        target = check_target(out, what="table")
+        check_target(_meta_path(target), what="sweep metadata")
+        # The journal is appended to in place, so not even a link to a regular file will do.
+        check_target(_journal_path(target), what="table", symlinks=False)
+    except ConfigError as exc:
+        raise SweepError(str(exc)) from None
+    return target
+
+
+def _run_sweep(spec: SweepSpec, *, out, workers, chunk_size, scheduler, progress) -> SweepResult:
     t0 = time.perf_counter()
     cols = columns(spec)
     meta = spec.metadata()
@@ -655,9 +688,7 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
     if chunk_size is not None and chunk_size < 1:
         raise ParameterError(f"--chunk-size {chunk_size!r} must be a whole number >= 1")
     if out_path is not None:
-        if not out_path.parent.is_dir():
-            raise SweepError(f"cannot write the table {str(out_path)!r}: the folder "
-                             f"{str(out_path.parent)!r} does not exist")
+        _check_table_paths(out_path)
         if out_path.suffix == ".parquet":
             _pandas_parquet()
         old = _read_meta(out_path)
@@ -720,5 +751,9 @@ def run_sweep(spec: SweepSpec, *, out: str | os.PathLike[str] | None = None, wor
     if out_path is not None and (missing or not _read_meta(out_path).get("complete")):
         _write_final(out_path, cols, rows)
         _write_meta(out_path, meta, complete=True)
+    if out_path is not None and _journal_path(out_path) != out_path:
+        # Only once the sidecar says the table is complete: killed before, a rerun resumes
+        # from the journal instead of starting again.
+        _journal_path(out_path).unlink(missing_ok=True)
     return SweepResult(spec=spec, columns=cols, rows=rows, computed=len(missing),
                        seconds=time.perf_counter() - t0, out=None if out is None else str(out))
