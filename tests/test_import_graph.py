@@ -368,6 +368,8 @@ ONLY = {
     # The shared leaves: the standard library only.
     "symdesign.errors": (set(), set()),
     "symdesign.jsonsafe": (set(), set()),
+    # Safe writing: the standard library and the errors it raises.
+    "symdesign.fileio": (set(), {"symdesign.errors"}),
 }
 
 
