@@ -189,7 +189,8 @@ def _effort_parser(sub, common) -> None:
 
 
 def _cmd_effort(args) -> int:
-    from symdesign.designs.effort import chosen_row, table_of, true_plant
+    from symdesign.designs.effort import chosen_row, table_of
+    from symdesign.sim.true_plant import true_plant
     cfg = load_config(args.config, args.overrides)
     tab = table_of(cfg)
     if tab.peak_command_limit is not None or tab.peak_force_limit is not None:

@@ -27,7 +27,8 @@ __all__ = ["Plant", "DesignOptions", "Limits", "Reference", "Structure", "Config
 
 @dataclass(frozen=True)
 class Plant:
-    """Physical plant ``J q'' + F = u + d``; ``model`` chooses the friction force ``F``.
+    """Physical plant ``J q'' + F = u + d``; ``model`` (:attr:`friction_law`) chooses the
+    friction force ``F``.
 
     ``"coulomb"`` (the default) is ``F = Fc sgn(q') + Fv q'`` with true sticking;
     ``"stribeck"``, ``"dahl"`` and ``"lugre"`` use the static friction ``Fs``, the
@@ -45,6 +46,12 @@ class Plant:
     vs: float | None = None
     sigma0: float | None = None
     sigma1: float | None = None
+
+    @property
+    def friction_law(self) -> str:
+        """The true plant's friction law (the key ``[plant] model``): what the simulator
+        integrates, one of :data:`~symdesign.config.vocabulary.PLANT_FRICTION_LAWS`."""
+        return self.model
 
 
 @dataclass(frozen=True)
@@ -69,6 +76,16 @@ class DesignOptions:
     peak_command: float | None = None
     peak_force: float | None = None
     max_extra_degree: int | None = None
+
+    @property
+    def design_model(self) -> str:
+        """The design friction model (the key ``[design] friction``): whose linearization the
+        gains are placed on, one of :data:`~symdesign.config.vocabulary.DESIGN_FRICTION_MODELS`.
+
+        Not the true plant's friction law (:attr:`Plant.friction_law`) nor the deadbeat
+        model (:attr:`deadbeat_model`, which linear part forms ``Tf``).
+        """
+        return self.friction
 
     @property
     def extra_degree_limit(self) -> int:
@@ -122,6 +139,11 @@ class Structure:
     reference: str
     tracking_degrees: tuple[int, int] | None = None
     feedback_degrees: tuple[int, int] | None = None
+
+    @property
+    def design_model(self) -> str:
+        """The design friction model (``[design] friction``), as :attr:`DesignOptions.design_model`."""
+        return self.friction
 
     def key(self) -> str:
         """A stable text key of the structure, used for cache file names."""

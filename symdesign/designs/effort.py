@@ -31,8 +31,9 @@ algebra; only ``t`` is numeric (the optimiser's choice).
 
 Peak force is measured on the *linear* model that forms ``Tf`` (the design model, or
 the viscous part with ``deadbeat_model = "viscous"``) with the continuous inner loop
-of the thesis, at ``inner_ratio`` points per sample ``T``; the true Coulomb plant
-is not simulated here (``symdesign simulate`` does that).
+of the thesis (:class:`~symdesign.designs.inner_loop.InnerLoop`), at ``inner_ratio`` points
+per sample ``T``; the true plant is not simulated here (``symdesign simulate`` does that,
+and :func:`symdesign.sim.true_plant.true_plant` adds its peaks to the table).
 
 Examples
 --------
@@ -57,9 +58,11 @@ import scipy.signal
 from scipy.optimize import linprog
 
 from symdesign.config import MAX_EXTRA_DEGREE_DEFAULT as MAX_EXTRA_DEGREE  # noqa: F401  (re-exported)
+from symdesign.designs.closed_form import closed_form_design
+from symdesign.designs.inner_loop import InnerLoop
 from symdesign.errors import ConfigError, EffortLimitError, ParameterError
 
-__all__ = ["EffortRow", "EffortTable", "effort_table", "table_of", "minimal_design", "true_plant",
+__all__ = ["EffortRow", "EffortTable", "effort_table", "table_of", "minimal_design",
            "effort_limited", "chosen_row", "identity_residual", "MAX_EXTRA_DEGREE"]
 
 #: Coefficients below this fraction of a polynomial's largest one count as zero.
@@ -142,27 +145,18 @@ def _trim(p: np.ndarray) -> np.ndarray:
 
 
 def _inner_loop(d) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Continuous closed inner loop ``x' = A x + B c``, ``y = Cy x``, ``u = Cu x`` of the
-    linear model that forms ``Tf``; its poles are checked against ``Tf``'s."""
+    """Continuous closed inner loop ``x' = A x + B c``, ``y = Cy x``, ``u = Cu x``
+    (:meth:`InnerLoop.closed_loop`) on the linear model that forms ``Tf``; its poles are
+    checked against ``Tf``'s."""
     cfg = d.config
     p, dsg = cfg.plant, cfg.design
-    Fm = p.Fv + (p.Fc * dsg.lam if dsg.friction == "tanh" and dsg.deadbeat_model == "design" else 0.0)
+    on_design_model = dsg.deadbeat_model == "design"
+    damping = p.Fv + (p.Fc * dsg.lam if dsg.design_model == "tanh" and on_design_model else 0.0)
     # The LuGre design model: the bristle spring sigma0 on q (z = q) and the damping sigma1.
-    lugre = dsg.friction == "lugre" and dsg.deadbeat_model == "design"
+    lugre = dsg.design_model == "lugre" and on_design_model
     spring = p.sigma0 if lugre else 0.0
-    Fm += p.sigma1 if lugre else 0.0
-    J, Pv = p.J, d.Pv
-    if dsg.loop == "velocity":
-        K = d.K[0]
-        A = np.array([[-(Fm + K) / J, 1 / J], [-Pv, 0.0]])        # x = (v, w)
-        B = np.array([0.0, Pv])
-        Cy, Cu = np.array([1.0, 0.0]), np.array([-K, 1.0])
-    else:
-        K1, K2, Pp = d.K[0], d.K[1], d.Pp
-        A = np.array([[0.0, 1.0, 0.0], [-(K2 + spring) / J, -(Fm + K1) / J, 1 / J],
-                      [-Pv * Pp, -Pv, 0.0]])                      # x = (q, v, w)
-        B = np.array([0.0, 0.0, Pv * Pp])
-        Cy, Cu = np.array([1.0, 0.0, 0.0]), np.array([-K2, -K1, 1.0])
+    damping += p.sigma1 if lugre else 0.0
+    A, B, Cy, Cu = InnerLoop.of(d).closed_loop(p.J, damping, spring)
     poly = np.poly(A)
     if not np.allclose(poly, d.Tf_den, rtol=1e-9, atol=0):
         raise AssertionError(f"inner loop {poly} does not have Tf's poles {d.Tf_den}")
@@ -312,8 +306,8 @@ def _minimax(c0, u0, cols_c, cols_u, wc, wu) -> np.ndarray:
 
 def minimal_design(cfg):
     """The minimal-degree design of ``cfg`` (its peak limits ignored)."""
-    from symdesign.designs.evaluate import design
-    return design(replace(cfg, design=replace(cfg.design, peak_command=None, peak_force=None)))
+    return closed_form_design(replace(cfg, design=replace(cfg.design, peak_command=None,
+                                                          peak_force=None)))
 
 
 def table_of(cfg) -> EffortTable:
@@ -321,25 +315,6 @@ def table_of(cfg) -> EffortTable:
     ``symdesign effort`` prints); the limits are not enforced here."""
     dsg = cfg.design
     return effort_table(minimal_design(cfg), peak_command=dsg.peak_command, peak_force=dsg.peak_force)
-
-
-def true_plant(cfg, tab: EffortTable, *, duration: float = 0.5) -> list[dict[str, Any]]:
-    """Each row's generated controller simulated on the true Coulomb plant (continuous
-    inner loop, no disturbance): ``settling_time``, ``peak_command``, ``peak_force``.
-
-    The limits are met on the linear model; on the true plant the feedback ``N2 y``
-    sees the friction, so the peaks differ (this is how much).
-    """
-    from symdesign.sim.exact import Scenario, simulate
-    from symdesign.sim.loader import generated_controller
-    from symdesign.sim.metrics import metrics
-    d = minimal_design(cfg)
-    out = []
-    for row in tab.rows:
-        ctl = generated_controller(cfg, design=replace(d, N1=row.N1, Q1=row.Q1))
-        m = metrics(simulate(cfg, ctl, Scenario(duration=duration)), reference_kind=cfg.reference.kind)
-        out.append({k: m[k] for k in ("settling_time", "peak_command", "peak_force")})
-    return out
 
 
 def effort_limited(d):

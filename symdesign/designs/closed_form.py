@@ -1,0 +1,236 @@
+"""An evaluated design from the closed forms, before any effort-limited search.
+
+:func:`closed_form_design` evaluates the (cached) closed forms of a configuration into a
+:class:`Design` at the configured Diophantine degrees; :func:`symdesign.designs.evaluate.design`
+(the main entry point) adds the effort-limited deadbeat when a peak limit is set, and
+:mod:`symdesign.designs.effort` starts its search from the design made here.  Both
+import this module, so neither needs the other.
+
+Examples
+--------
+>>> from symdesign.config import config_from_dict
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> d = closed_form_design(cfg)
+>>> [round(c, 6) for c in d.N1], [round(c, 6) for c in d.Dc]
+([2.136004], [1.0, 0.191597])
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from symdesign.config import Config
+from symdesign.designs import tuning
+from symdesign.errors import NotCoprimeError, ParameterError
+from symdesign.symbolic import diophantine
+from symdesign.symbolic.derivation import Derivation, derive
+
+__all__ = ["Design", "closed_form_design", "COND_LIMIT"]
+
+#: Above this condition number a Sylvester matrix is treated as singular (not coprime).
+COND_LIMIT = 1e13
+
+
+def _floats(values) -> list[float]:
+    return [float(np.asarray(v, dtype=float)) for v in values]
+
+
+@dataclass(frozen=True)
+class Design:
+    """Every number of one design.  Polynomials in ``q`` are ascending (``q^0`` first);
+    polynomials in ``s`` descending."""
+
+    config: Config
+    zeta: float | None
+    wn: float
+    K: list[float]
+    Pv: float
+    Pp: float | None
+    target: list[float]
+    Tf_num: list[float]
+    Tf_den: list[float]
+    Np: list[float]
+    Dp: list[float]
+    Nr: list[float]
+    Dr: list[float]
+    N1: list[float] | None
+    Q1: list[float] | None
+    N2: list[float] | None
+    Dc: list[float] | None
+    controllable: bool
+    observable: bool
+    A: list[list[float]] = field(default_factory=list)
+    B: list[list[float]] = field(default_factory=list)
+    C: list[list[float]] = field(default_factory=list)
+    D: list[list[float]] = field(default_factory=list)
+    _derivation: Derivation | None = field(default=None, repr=False, compare=False)
+    _numbers: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
+
+    @functools.cached_property
+    def achieved(self) -> dict[str, float]:
+        """What the design achieves (measured, not assumed): the 2 % settling time and
+        percent overshoot of ``Tf``'s step response, and of the pole placement alone.
+
+        Computed on first access from the closed forms (exact step samples).
+        """
+        ts, po = tuning.tf_step_metrics(self._derivation, self._numbers)
+        if self.config.design.loop == "velocity":
+            placement_ts, placement_po = float(np.log(1.0 / tuning.BAND) / self.wn), 0.0
+        else:
+            placement_ts, placement_po = tuning.second_order_step_metrics(self.target[1],
+                                                                          self.target[2])
+        return {"settling_time": float(ts), "overshoot": float(po),
+                "placement_settling_time": placement_ts, "placement_overshoot": placement_po}
+    tuning: dict[str, Any] | None = None
+    sylvester_condition: dict[str, float] = field(default_factory=dict)
+    #: The effort-limited deadbeat table (:mod:`symdesign.designs.effort`) when a peak limit is set.
+    effort: dict[str, Any] | None = None
+
+    @property
+    def T(self) -> float:
+        """The sample time."""
+        return self.config.design.sample_time
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain, JSON-safe data: the keys of ``symdesign design --json``."""
+        d, r = self.config.design, self.config.reference
+        return {
+            "loop": d.loop, "friction": d.friction, "method": d.method,
+            "controller": d.controller, "deadbeat_model": d.deadbeat_model,
+            "reference": r.kind, "T": self.T,
+            "zeta": self.zeta, "wn": self.wn, "K": self.K, "Pv": self.Pv, "Pp": self.Pp,
+            "target": {"den": self.target},
+            "Tf": {"num": self.Tf_num, "den": self.Tf_den},
+            "Np": self.Np, "Dp": self.Dp, "Nr": self.Nr, "Dr": self.Dr,
+            "N1": self.N1, "Q1": self.Q1, "N2": self.N2, "Dc": self.Dc,
+            "controllable": self.controllable, "observable": self.observable,
+            "tuning": self.tuning, "achieved": self.achieved,
+            "sylvester_condition": self.sylvester_condition,
+            "effort": self.effort,
+        }
+
+    # -- python-control objects
+    def tf(self):
+        """``Tf(s)`` as a continuous :class:`control.TransferFunction`."""
+        import control
+        return control.tf(self.Tf_num, self.Tf_den)
+
+    def plant_q(self):
+        """``P = Np/Dp`` as a discrete :class:`control.TransferFunction` in ``z`` with ``dt = T``.
+
+        Ascending coefficients in ``q = z^-1`` are descending coefficients in ``z``.
+        """
+        import control
+        return control.tf(self.Np, self.Dp, self.T)
+
+    def statespace(self):
+        """The linearized design model ``(A, B, C, D)`` as a :class:`control.StateSpace`."""
+        import control
+        return control.ss(self.A, self.B, self.C, self.D)
+
+    def outer_loop(self):
+        """The sampled closed loop ``y/r = Np N1`` (deadbeat) as a discrete transfer function."""
+        import control
+        if self.N1 is None:
+            return self.plant_q()
+        num = np.convolve(self.Np, self.N1)
+        return control.tf(list(num), [1.0] + [0.0] * (len(num) - 1), self.T)
+
+    def error_sequence(self) -> list[float] | None:
+        """The deadbeat error ``r - y = Q1 Nr`` on the linear model (a finite sequence)."""
+        if self.Q1 is None:
+            return None
+        return [float(c) for c in np.convolve(self.Q1, self.Nr)]
+
+
+def _common_root(a: list[float], b: list[float]) -> complex | None:
+    ra, rb = np.roots(np.trim_zeros(a[::-1], "f")), np.roots(np.trim_zeros(b[::-1], "f"))
+    best, pair = np.inf, None
+    for x in ra:
+        for y in rb:
+            dist = abs(x - y) / max(1.0, abs(x))
+            if dist < best:
+                best, pair = dist, x
+    return pair if best < 1e-6 else None
+
+
+def _check_coprime(a: list[float], b: list[float], equation: str,
+                   degrees: tuple[int, int] | None) -> float:
+    """Condition number of the numeric Sylvester matrix of ``equation``.
+
+    Raises :class:`NotCoprimeError` when its two polynomials share a root.
+    """
+    nx, ny = degrees if degrees is not None else diophantine.minimal_degrees(a, b)
+    M = diophantine.sylvester_array(a, b, nx, ny)
+    cond = float(np.linalg.cond(M))
+    root = _common_root(a, b)
+    first, second = equation.split()[0], equation.split()[3]
+    if root is not None:
+        z = complex(root)
+        text = f"{z.real:.6g}" + (f"{z.imag:+.6g}j" if abs(z.imag) > 1e-12 else "")
+        raise NotCoprimeError(f"{first} and {second} share the root q={text}, so {equation} has "
+                              "no solution; change the sample time, the reference or the gains")
+    if not np.isfinite(cond) or cond > COND_LIMIT:
+        raise NotCoprimeError(f"{first} and {second} are numerically not coprime (Sylvester "
+                              f"condition number {cond:.3g} > {COND_LIMIT:g}), so {equation} "
+                              "has no reliable solution; change the sample time or the gains")
+    return cond
+
+
+def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
+    """Evaluate the design of ``cfg`` from its (cached) closed forms, at the configured
+    degrees (``[design] peak_command`` and ``peak_force`` are not looked at here).
+
+    Missing ``Pv``/``Pp`` are chosen by :data:`symdesign.designs.tuning.CRITERION`.
+
+    Raises
+    ------
+    NotCoprimeError
+        ``Np`` shares a root with ``Dr`` or ``Dp``.
+    ParameterError
+        No gain meets the tuning criterion, or the numbers give a non-finite design.
+    """
+    der = derivation or derive(cfg.structure())
+    numbers = cfg.numbers()
+    dsg = cfg.design
+    tune = None
+    missing = "Pv" not in numbers or (dsg.loop == "position" and "Pp" not in numbers)
+    if missing:
+        try:
+            tune = tuning.choose_gains(der, numbers, loop=dsg.loop)
+        except ValueError as exc:
+            raise ParameterError(f"cannot choose gains automatically: {exc}; set design.Pv "
+                                 "(and design.Pp) explicitly") from None
+        numbers.update({k: tune[k] for k in tune["tuned"]})
+    out = der.evaluate(numbers, round_digits=cfg.reference.round_digits)
+    Np, Dp, Nr, Dr = (_floats(out[k]) for k in ("Np", "Dp", "Nr", "Dr"))
+    Tf_num, Tf_den = _floats(out["Tf_num"]), _floats(out["Tf_den"])
+    values = Np + Dp + Tf_num + Tf_den + _floats(out["K"])
+    if not all(np.isfinite(values)):
+        raise ParameterError("the parameters give a non-finite design (overflow in e^{AT}); "
+                             "check that the sample time is not far beyond the loop's time constants")
+    N1 = Q1 = N2 = Dc = None
+    cond: dict[str, float] = {}
+    if dsg.controller == "deadbeat":
+        cond["tracking"] = _check_coprime(Np, Dr, "Np N1 + Dr Q1 = 1", dsg.tracking_degrees)
+        cond["feedback"] = _check_coprime(Np, Dp, "Np N2 + Dp Dc = 1", dsg.feedback_degrees)
+        outer = der.evaluate_outer(Np, Dp, Dr)
+        N1, Q1, N2, Dc = (_floats(outer[k]) for k in ("N1", "Q1", "N2", "Dc"))
+    zeta = None if out["zeta"] is None else float(out["zeta"])
+    wn = float(out["wn"])
+    result = Design(
+        config=cfg, zeta=zeta, wn=wn, K=_floats(out["K"]), Pv=float(numbers["Pv"]),
+        Pp=float(numbers["Pp"]) if dsg.loop == "position" else None,
+        target=_floats(out["target"]), Tf_num=Tf_num, Tf_den=Tf_den,
+        Np=Np, Dp=Dp, Nr=Nr, Dr=Dr, N1=N1, Q1=Q1, N2=N2, Dc=Dc,
+        controllable=bool(np.isfinite(out["ctrb_det"]) and float(out["ctrb_det"]) != 0.0),
+        observable=bool(np.isfinite(out["obsv_det"]) and float(out["obsv_det"]) != 0.0),
+        tuning=tune, sylvester_condition=cond, _derivation=der, _numbers=numbers,
+        **{m: [_floats(row) for row in out[m]] for m in ("A", "B", "C", "D")},
+    )
+    return result
