@@ -1,4 +1,4 @@
-"""PID baselines the thesis compares against (issue 7, part 5).
+"""PID baselines the thesis compares against.
 
 Two baselines, both a discrete PID acting directly on the motor force ``u`` (no inner
 state feedback, no deadbeat outer loop), run at the inner rate ``Ti`` of the design:
@@ -25,8 +25,9 @@ pole-placement design with its integral gain:
 
 :func:`gain_expressions` solves these coefficient matches with SymPy; the target
 comes from the design's ``target`` polynomial and gains ``Pv``, ``Pp``.  The PID is a
-Python class with the generated controllers' interface (``reset``, ``outer_step``,
-``inner_step``), not rendered by the code generator: it is a baseline, not a product.
+Python class with the generated controllers' interface (the
+:class:`~symdesign.sim.controller.Controller` protocol), not rendered by the code
+generator: it is a baseline, not a product.
 ``outer_step`` passes the reference through as the command (``c = r``).
 
 Examples
@@ -50,6 +51,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from symdesign.config import LOOPS
+from symdesign.designs.inner_loop import saturate
 from symdesign.errors import ConfigError
 from symdesign.symbolic.symbols import Fv, J, s
 
@@ -112,15 +115,31 @@ def pid_gains(d) -> PIDGains:
 
 
 class PIDController:
-    """A discrete PID (optionally with Coulomb friction feedforward) with the interface
-    of a generated ``Controller``: ``outer_step`` every ``T``, ``inner_step`` every ``Ti``.
+    """A discrete PID (optionally with Coulomb friction feedforward) that satisfies the
+    :class:`~symdesign.sim.controller.Controller` protocol: ``outer_step`` every ``T``,
+    ``inner_step`` every ``Ti``.
+
+    It has no continuous inner loop (``K = ()``, ``Pv = Pp = None``): simulate it with the
+    digital inner loop.  ``inner_ratio`` defaults to ``round(T / Ti)``.
+
+    Examples
+    --------
+    >>> ctl = PIDController(PIDGains(Kp=1.0, Ki=10.0, Kd=0.0, Ti=0.0005), loop="velocity", T=0.01)
+    >>> ctl.inner_ratio, ctl.K, ctl.Pv, ctl.outer_step(1.0, 0.0), ctl.inner_step(1.0, 0.0, 0.0)
+    (20, (), None, 1.0, 1.0)
     """
 
+    #: No continuous inner loop: the PID acts on the force directly.
+    K: tuple[float, ...] = ()
+    Pv: float | None = None
+    Pp: float | None = None
+
     def __init__(self, gains: PIDGains, *, loop: str, T: float, Fc_ff: float = 0.0,
-                 u_max: float | None = None) -> None:
-        if loop not in ("velocity", "position"):
+                 u_max: float | None = None, inner_ratio: int | None = None) -> None:
+        if loop not in LOOPS:
             raise ConfigError(f"loop {loop!r} is not 'velocity' or 'position'")
-        self.gains, self.loop, self.T = gains, loop, T
+        self.gains, self.loop, self.T, self.Ti = gains, loop, T, gains.Ti
+        self.inner_ratio = int(round(T / gains.Ti)) if inner_ratio is None else inner_ratio
         self.Fc_ff, self.U_MAX = Fc_ff, u_max
         self.reset()
 
@@ -146,12 +165,10 @@ class PIDController:
         g = self.gains
         e = c - (v if self.loop == "velocity" else q)
         u_star = g.Kp * e + g.Ki * self._x - g.Kd * v + self._feedforward()
-        u = u_star
-        if self.U_MAX is not None:
-            u = min(max(u_star, -self.U_MAX), self.U_MAX)
-            if (u_star > self.U_MAX and e > 0.0) or (u_star < -self.U_MAX and e < 0.0):
-                return u                      # conditional integration: hold while saturated
-        self._x += g.Ti * e
+        # The inner loop's clamp and conditional integration: hold while saturated.
+        u, integrate = saturate(u_star, e, self.U_MAX)
+        if integrate:
+            self._x += g.Ti * e
         return u
 
 
@@ -162,4 +179,5 @@ def pid_controller(cfg, kind: str, *, design=None) -> PIDController:
         raise ConfigError(f"baseline {kind!r} is not one of " + ", ".join(BASELINES))
     d = design if design is not None else evaluate(cfg)
     return PIDController(pid_gains(d), loop=cfg.design.loop, T=cfg.design.sample_time,
-                         Fc_ff=cfg.plant.Fc if kind == "pid_ff" else 0.0, u_max=cfg.limits.u_max)
+                         Fc_ff=cfg.plant.Fc if kind == "pid_ff" else 0.0, u_max=cfg.limits.u_max,
+                         inner_ratio=cfg.design.inner_ratio)

@@ -1,4 +1,4 @@
-"""Sampled-data simulation with exact Coulomb stick–slip (DESIGN.md §1).
+"""Sampled-data simulation with exact Coulomb stick–slip (docs/method.md §1).
 
 The plant is the true one, ``J q'' = u + d - Fc sgn(v) - Fv v``, with real sticking:
 at ``v = 0`` the body stays at rest while ``|u + d| <= Fc`` and starts to slip, in the
@@ -15,10 +15,14 @@ constant for the affine terms), so between events the motion is ``z(t) = e^{Mt} 
 solutions: ``v(t) = 0`` while slipping, ``|u + d| = Fc`` while sticking.  There is no
 smoothing band and no chattering at zero velocity.
 
-The outer controller is a generated module's ``Controller`` (or any object with
-``outer_step``/``inner_step``/``reset``) driven every ``T`` with zero-order hold; the
-inner loop is either continuous, as in the thesis (``w' = Pv (rv - v)``,
-``u = w - K v [- K2 q]``), or the controller's own digital ``inner_step`` at ``Ti``.
+The controller is any :class:`~symdesign.sim.controller.Controller` (a generated
+module's ``Controller``, a PID baseline, the twin's law), driven every ``T`` with
+zero-order hold; the inner loop is either continuous, as in the thesis
+(:class:`~symdesign.designs.inner_loop.InnerLoop`: ``w' = Pv (rv - v)``,
+``u = w - K v [- K2 q]``, with the controller's gains), or the controller's own digital
+``inner_step`` at ``Ti``.  The augmented state and its linear modes are shared with the
+dynamic-friction simulator (:mod:`symdesign.sim.sampling`); :func:`simulate` sends every
+friction law but Coulomb's there (:func:`symdesign.sim.ode.simulate_dynamic`).
 
 Examples
 --------
@@ -26,6 +30,8 @@ Examples
 >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
 ...                         "design": {"loop": "velocity", "Pv": 50.975}})
 >>> class Hold:                                    # a constant force of 0.2 N < Fc
+...     loop, T, Ti, inner_ratio = "velocity", 0.01, 0.0005, 20
+...     K, Pv, Pp = (), None, None                   # no continuous inner loop
 ...     def reset(self): pass
 ...     def outer_step(self, r, y): return 0.0
 ...     def inner_step(self, c, q, v): return 0.2
@@ -36,218 +42,117 @@ Examples
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, Protocol
 
 import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
 from symdesign.config import Config
-from symdesign.errors import SymdesignError
+from symdesign.sim.controller import Controller, Gains, check_controller
+from symdesign.sim.ode import simulate_dynamic
+from symdesign.sim.sampling import (
+    C,
+    Q,
+    U,
+    V,
+    check_chatter,
+    disturbance,
+    finite,
+    mode_matrices,
+    start,
+    timing,
+    trajectory,
+)
+from symdesign.sim.scenario import (
+    DISTURBANCES,
+    SINE_DISTURBANCE,
+    STEP_DISTURBANCE,
+    Scenario,
+    SimulationError,
+    reference_function,
+)
 from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
 
-__all__ = ["Scenario", "SimulationError", "simulate", "reference_function", "DISTURBANCES",
-           "STEP_DISTURBANCE", "SINE_DISTURBANCE", "Gains"]
+# Scenario, SimulationError, reference_function, the disturbances and Gains are defined in
+# symdesign.sim.scenario and symdesign.sim.controller; they are importable from here too.
+__all__ = ["Scenario", "SimulationError", "simulate", "simulate_coulomb", "reference_function",
+           "DISTURBANCES", "STEP_DISTURBANCE", "SINE_DISTURBANCE", "Gains"]
 
-DISTURBANCES = ("none", "step", "sine")
-#: The step disturbance opposes positive motion (DESIGN.md §1): ``d = -1``.
-STEP_DISTURBANCE = -1.0
-#: The sinusoidal disturbance ``0.5 sin(2 pi 0.5 t)``: (amplitude, frequency in Hz).
-SINE_DISTURBANCE = (0.5, 0.5)
-
-Q, V, W, C, U, S1, S2, ONE = range(8)
-_N = 8
 #: Points per dense step at which the friction mode's condition is checked.
 _SCAN = 8
-_MAX_EVENTS_PER_SECOND = 100_000
 
 
-class SimulationError(SymdesignError):
-    """The simulation cannot go on (a controller returned NaN, bad scenario values)."""
-
-
-class Controller(Protocol):
-    def reset(self) -> None: ...
-    def outer_step(self, r: float, y: float) -> float: ...
-    def inner_step(self, c: float, q: float, v: float) -> float: ...
-
-
-@dataclass(frozen=True)
-class Gains:
-    """The inner-loop gains a continuous inner loop uses: ``K`` (``[K]`` or ``[K1, K2]``),
-    ``Pv`` and ``Pp`` (position loop)."""
-
-    K: tuple[float, ...]
-    Pv: float
-    Pp: float | None = None
-
-    @classmethod
-    def of(cls, controller: Any) -> Gains:
-        """The gains of a generated ``Controller`` (its ``K_0``, ``K_1``, ``Pv``, ``Pp``)."""
-        K = [float(controller.K_0)]
-        if hasattr(controller, "K_1"):
-            K.append(float(controller.K_1))
-        return cls(K=tuple(K), Pv=float(controller.Pv), Pp=getattr(controller, "Pp", None))
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """What to simulate: disturbance, duration, inner loop kind and output resolution."""
-
-    disturbance: str = "none"
-    duration: float = 1.0
-    inner: str = "continuous"
-    #: Dense points per outer sample (at least; a multiple of the inner ratio).
-    resolution: int = 40
-
-    def __post_init__(self):
-        if self.disturbance not in DISTURBANCES:
-            raise SimulationError(f"disturbance {self.disturbance!r} is not one of "
-                                  + ", ".join(DISTURBANCES))
-        if not (self.duration > 0 and math.isfinite(self.duration)):
-            raise SimulationError(f"duration {self.duration!r} must be a positive number of seconds")
-        if self.inner not in ("continuous", "digital"):
-            raise SimulationError(f"inner loop {self.inner!r} is not 'continuous' or 'digital'")
-
-
-def reference_function(cfg: Config) -> Callable[[float], float]:
-    """``r(t)`` of the configuration's reference (step ``A``, ramp ``A t``, sine ``A sin(w t)``)."""
-    ref = cfg.reference
-    A, w = ref.amplitude, ref.omega
-    if ref.kind == "step":
-        return lambda t: A
-    if ref.kind == "ramp":
-        return lambda t: A * t
-    return lambda t: A * math.sin(w * t)
-
-
-def _mode_matrices(cfg: Config, scenario: Scenario, gains: Gains | None) -> dict[int, np.ndarray]:
-    """``M`` of each friction mode, with the applied-force row ``f`` (``u + d = f z``)."""
-    J, Fc, Fv = cfg.plant.J, cfg.plant.Fc, cfg.plant.Fv
-    position = cfg.design.loop == "position"
-    omega_d = 2 * math.pi * SINE_DISTURBANCE[1]
-    force = np.zeros(_N)                      # u + d as a row over z
-    if scenario.inner == "continuous":
-        K1 = gains.K[0]
-        K2 = gains.K[1] if position else 0.0
-        force[W], force[V], force[Q] = 1.0, -K1, -K2
-    else:
-        force[U] = 1.0
-    if scenario.disturbance == "step":
-        force[ONE] += STEP_DISTURBANCE
-    elif scenario.disturbance == "sine":
-        force[S1] += SINE_DISTURBANCE[0]
-    out = {}
-    for mode in (SLIP_FORWARD, SLIP_BACKWARD, STICK):
-        M = np.zeros((_N, _N))
-        if mode != STICK:
-            M[Q, V] = 1.0
-            M[V] = force / J
-            M[V, V] -= Fv / J
-            M[V, ONE] -= mode * Fc / J
-        if scenario.inner == "continuous":
-            # w' = Pv (rv - v), rv = c or Pp (c - q); in stick v = 0 (M[W, V] is harmless).
-            M[W, V] = -gains.Pv
-            if position:
-                M[W, C] = gains.Pv * gains.Pp
-                M[W, Q] = -gains.Pv * gains.Pp
-            else:
-                M[W, C] = gains.Pv
-        M[S1, S2] = omega_d
-        M[S2, S1] = -omega_d
-        out[mode] = M
-    out["force"] = force
-    return out
-
-
-def _timing(cfg: Config, scenario: Scenario) -> tuple[float, int, int, float, int]:
-    """``T``, the inner ratio, dense points per inner step, the dense step ``h`` and the
-    number of samples of a run (shared with :mod:`symdesign.sim.ode`)."""
-    T = cfg.design.sample_time
-    ratio = cfg.design.inner_ratio
-    per_inner = max(1, math.ceil(scenario.resolution / ratio))
-    return T, ratio, per_inner, T / (ratio * per_inner), int(math.floor(scenario.duration / T + 1e-9))
-
-
-def _finite(value: float, what: str, k: int, T: float) -> float:
-    """``value``, or :class:`SimulationError` naming the controller call and sample when it
-    is not finite."""
-    if not math.isfinite(value):
-        raise SimulationError(f"the controller's {what} returned {value!r} at sample k={k} "
-                              f"(t={k * T:.6g} s); the simulation stopped there")
-    return value
-
-
-def _start(controller: Controller, size: int = _N):
-    """The augmented state (``size`` entries) at ``t = 0``, after resetting ``controller``,
-    and empty dense, sample and event records (shared with :mod:`symdesign.sim.ode`)."""
-    z = np.zeros(size)
-    z[S2], z[ONE] = 1.0, 1.0                   # sin(0) = 0, cos(0) = 1
-    controller.reset()
-    rec: dict[str, list[float]] = {k: [] for k in ("t", "q", "v", "c", "u", "d", "fr", "mode")}
-    smp: dict[str, list[float]] = {k: [] for k in ("t", "r", "y", "c", "u", "q", "v")}
-    events: list[tuple[float, int, int]] = []
-    return z, rec, smp, events
-
-
-def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(), *,
+def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = None, *,
              gains: Gains | None = None) -> Trajectory:
     """Simulate ``controller`` on the true plant of ``cfg`` for ``scenario``.
 
     Parameters
     ----------
     cfg
-        Plant, loop, sample times and reference.
+        The true plant and the reference; its ``[design]`` loop and rates must be the
+        controller's (:func:`~symdesign.sim.controller.check_controller`).
     controller
-        An object with ``reset()``, ``outer_step(r, y)`` and ``inner_step(c, q, v)``
-        (a generated ``Controller``).  ``inner_step`` is only called with
-        ``scenario.inner == "digital"``.
+        A :class:`~symdesign.sim.controller.Controller` (a generated ``Controller``).
+        ``inner_step`` is only called with ``scenario.inner == "digital"``.
     scenario
-        Disturbance, duration, inner loop kind.
+        Disturbance, duration, inner loop kind (default: :class:`Scenario`'s defaults).
     gains
-        The continuous inner loop's gains; default: the controller's own constants
+        The continuous inner loop's gains; default: the controller's own
         (:meth:`Gains.of`).
 
-    ``cfg.plant.model`` other than ``"coulomb"`` (Stribeck, Dahl, LuGre) is simulated
-    by :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
+    The friction law ``cfg.plant.friction_law`` (``[plant] model``) ``"coulomb"`` is
+    simulated here, exactly (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
+    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
 
     Raises
     ------
     SimulationError
-        When the controller returns a non-finite value (the sample is named).
+        When the controller returns a non-finite value (the sample is named), or is not
+        a controller made for ``cfg``.
     """
+    scenario = Scenario() if scenario is None else scenario
+    if cfg.plant.friction_law != "coulomb":    # Stribeck, Dahl, LuGre: nonlinear ODE path
+        return simulate_dynamic(cfg, controller, scenario, gains=gains)
+    return simulate_coulomb(cfg, controller, scenario, gains=gains)
+
+
+def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | None = None, *,
+                     gains: Gains | None = None) -> Trajectory:
+    """Simulate ``controller`` on the Coulomb plant of ``cfg`` (exact stick-slip).
+
+    Same arguments and result as :func:`simulate`.
+
+    Raises
+    ------
+    SimulationError
+        A controller output is not finite, the loop chatters, or the controller is not
+        one made for ``cfg``.
+    """
+    scenario = Scenario() if scenario is None else scenario
+    if cfg.plant.friction_law != "coulomb":
+        raise SimulationError(f"plant.model = {cfg.plant.friction_law!r} is not simulated here; "
+                              "use symdesign.sim.exact.simulate")
+    check_controller(controller, cfg)
     if scenario.inner == "continuous" and gains is None:
         gains = Gains.of(controller)
-    if cfg.plant.model != "coulomb":           # Stribeck, Dahl, LuGre: nonlinear ODE path
-        from symdesign.sim.ode import simulate_dynamic
-        return simulate_dynamic(cfg, controller, scenario, gains=gains)
-    T, ratio, per_inner, h, n_samples = _timing(cfg, scenario)
-    mats = _mode_matrices(cfg, scenario, gains)
+    loop = controller.loop
+    T, ratio, per_inner, h, n_samples = timing(float(controller.T), int(controller.inner_ratio),
+                                               scenario)
+    mats = mode_matrices(cfg.plant, loop, scenario, gains)
     force = mats.pop("force")
     Fc = cfg.plant.Fc
     linear = Fc == 0.0
     step_maps = {m: scipy.linalg.expm(M * h) for m, M in mats.items()}
     r_of = reference_function(cfg)
-    position = cfg.design.loop == "position"
-    y_index = Q if position else V
-    z, rec, smp, events = _start(controller)
+    y_index = Q if loop == "position" else V
+    z, rec, smp, events = start(controller)
 
     def applied(zz):
         return float(force @ zz)
 
     def motor(zz):
-        return float(force @ zz - _disturbance(zz))
-
-    def _disturbance(zz):
-        d = 0.0
-        if scenario.disturbance == "step":
-            d = STEP_DISTURBANCE * zz[ONE]
-        elif scenario.disturbance == "sine":
-            d = SINE_DISTURBANCE[0] * zz[S1]
-        return float(d)
+        return float(force @ zz - disturbance(scenario, zz))
 
     def mode_at_rest(zz) -> int:
         F = applied(zz)
@@ -264,7 +169,7 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
         rec["v"].append(float(zz[V]))
         rec["c"].append(float(zz[C]))
         rec["u"].append(motor(zz))
-        rec["d"].append(_disturbance(zz))
+        rec["d"].append(disturbance(scenario, zz))
         # While sticking, static friction balances the applied force.
         rec["fr"].append(F if mode == STICK else mode * Fc + cfg.plant.Fv * float(zz[V]))
         rec["mode"].append(mode)
@@ -333,9 +238,7 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
             remaining -= elapsed
             events.append((t, mode, new))
             record(t, zz, new)
-            if len(events) > _MAX_EVENTS_PER_SECOND * (t0 + dt + T):
-                raise SimulationError(f"more than {_MAX_EVENTS_PER_SECOND} friction-mode switches "
-                                      f"per second by t={t:.6g} s: the loop chatters at zero velocity")
+            check_chatter(events, t0 + dt + T, t)
             mode = new
         return zz, mode, t
 
@@ -344,12 +247,12 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
         t = k * T
         r = r_of(t)
         y = float(z[y_index])
-        c = _finite(float(controller.outer_step(r, y)), "outer_step", k, T)
+        c = finite(float(controller.outer_step(r, y)), "outer_step", k, T)
         z[C] = c
         for i in range(ratio):
             if scenario.inner == "digital":
-                z[U] = _finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
-                               "inner_step", k, T)
+                z[U] = finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
+                              "inner_step", k, T)
             if mode == STICK:                  # a jump of the applied force may break it loose
                 new = mode_at_rest(z)
                 if new != mode:
@@ -367,24 +270,4 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario = Scenario(
                 if not (i == ratio - 1 and j == per_inner - 1):
                     record(t_end, z, mode)
 
-    return _trajectory(cfg, scenario, rec, smp, events, r_of, h, n_samples)
-
-
-def _trajectory(cfg: Config, scenario: Scenario, rec, smp, events, r_of, h: float, n_samples: int,
-                **info: Any) -> Trajectory:
-    """The :class:`Trajectory` of the records a run filled (shared with
-    :mod:`symdesign.sim.ode`, which adds its ``info``)."""
-    T = cfg.design.sample_time
-    tt = np.array(rec["t"])
-    rr = np.array([r_of(x) for x in tt])
-    qq, vv = np.array(rec["q"]), np.array(rec["v"])
-    return Trajectory(
-        loop=cfg.design.loop, T=T, t=tt, r=rr, y=qq if cfg.design.loop == "position" else vv,
-        c=np.array(rec["c"]), u=np.array(rec["u"]), q=qq, v=vv, d=np.array(rec["d"]),
-        friction=np.array(rec["fr"]), mode=np.array(rec["mode"], dtype=int),
-        tk=np.array(smp["t"]), rk=np.array(smp["r"]), yk=np.array(smp["y"]),
-        ck=np.array(smp["c"]), uk=np.array(smp["u"]), qk=np.array(smp["q"]),
-        vk=np.array(smp["v"]), events=events,
-        info={"inner": scenario.inner, "disturbance": scenario.disturbance,
-              "dense_step": h, "duration": n_samples * T, **info},
-    )
+    return trajectory(loop, T, scenario, rec, smp, events, r_of, h, n_samples)

@@ -1,15 +1,15 @@
-"""Sampled-data simulation on Stribeck, Dahl and LuGre plants (``[plant] model``).
+"""Sampled-data simulation on Stribeck, Dahl and LuGre plants (the friction law ``[plant] model``).
 
-These friction laws (:mod:`symdesign.sim.friction_laws`) are nonlinear, so the exact
-matrix-exponential path of :mod:`symdesign.sim.exact` does not apply.  Here the same
-augmented state ``z = (q, v, w, c, u, sin Wt, cos Wt, 1)`` — extended by the friction
-state (Dahl's ``Fd``, LuGre's bristle deflection ``z``) — is integrated with
-:func:`scipy.integrate.solve_ivp` over each interval in which the controller's output
+These friction laws (:class:`~symdesign.sim.friction_laws.FrictionLaw`) are nonlinear, so
+the exact matrix-exponential path of :mod:`symdesign.sim.exact` does not apply.  Here the
+same augmented state ``z = (q, v, w, c, u, sin Wt, cos Wt, 1)``
+(:mod:`symdesign.sim.sampling`) — extended by the friction state (Dahl's ``Fd``, LuGre's
+bristle deflection ``z``) — is integrated with :func:`scipy.integrate.solve_ivp` over each interval in which the controller's output
 is held: one outer sample ``T`` with the continuous inner loop, one inner sample
 ``Ti`` with the digital one.  The controller, the scenario, the gains and the
 returned :class:`~symdesign.sim.trajectory.Trajectory` are those of
 :func:`symdesign.sim.exact.simulate`, which calls :func:`simulate_dynamic` for every
-model but ``"coulomb"``; so metrics, plots and the command line work unchanged.
+friction law but ``"coulomb"``; so metrics, plots and the command line work unchanged.
 
 - **Stribeck** is hybrid, like the Coulomb simulator: slip forward, slip backward,
   stick.  While slipping, ``DOP853`` (``rtol = 1e-11``) integrates the nonlinear ODE and
@@ -31,8 +31,10 @@ Examples
 >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176,
 ...                                   "model": "stribeck", "Fs": 0.35, "vs": 0.01},
 ...                         "design": {"loop": "velocity", "Pv": 50.975}})
->>> from symdesign.sim.exact import Scenario
+>>> from symdesign.sim.scenario import Scenario
 >>> class Hold:                                  # 0.3 N: above Fc but below Fs
+...     loop, T, Ti, inner_ratio = "velocity", 0.01, 0.0005, 20
+...     K, Pv, Pp = (), None, None                 # no continuous inner loop
 ...     def reset(self): pass
 ...     def outer_step(self, r, y): return 0.0
 ...     def inner_step(self, c, q, v): return 0.3
@@ -43,34 +45,28 @@ Examples
 
 from __future__ import annotations
 
-import math
-from typing import Any
-
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from symdesign.config import Config
-from symdesign.sim.exact import (
-    _MAX_EVENTS_PER_SECOND,
+from symdesign.sim.controller import Controller, Gains, check_controller
+from symdesign.sim.friction_laws import FrictionLaw
+from symdesign.sim.sampling import (
+    N_STATE,
     ONE,
-    S1,
-    SINE_DISTURBANCE,
-    STEP_DISTURBANCE,
     C,
-    Gains,
     Q,
-    Scenario,
-    SimulationError,
     U,
     V,
-    _finite,
-    _mode_matrices,
-    _start,
-    _timing,
-    _trajectory,
-    reference_function,
+    check_chatter,
+    disturbance,
+    finite,
+    mode_matrices,
+    start,
+    timing,
+    trajectory,
 )
-from symdesign.sim.friction_laws import stribeck_curve, stribeck_curve_slope
+from symdesign.sim.scenario import Scenario, SimulationError, reference_function
 from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
 
 __all__ = ["simulate_dynamic", "STRIBECK_RTOL", "SMOOTH_RTOL"]
@@ -80,35 +76,30 @@ STRIBECK_RTOL = 1e-11
 #: Relative tolerance of the Dahl and LuGre plants (Radau).
 SMOOTH_RTOL = 1e-8
 #: Index of the friction state (Dahl's ``Fd``, LuGre's ``z``) in the extended state.
-X = 8
-_N = 9
+X = N_STATE
+_N = N_STATE + 1
 
 
 class _Plant:
-    """Right-hand side, Jacobian and friction force of one model in the extended state."""
+    """Right-hand side, Jacobian and friction force of one friction law in the extended state."""
 
-    def __init__(self, cfg: Config, scenario: Scenario, gains: Gains | None):
+    def __init__(self, cfg: Config, loop: str, scenario: Scenario, gains: Gains | None):
         p = cfg.plant
-        self.model = p.model
+        self.law = FrictionLaw.of(p)
+        self.friction_law = self.law.name
         self.J, self.Fc, self.Fv = p.J, p.Fc, p.Fv
-        self.Fs = p.Fs if p.Fs is not None else p.Fc
-        self.vs = p.vs if p.vs is not None else 1.0
-        self.sigma0 = p.sigma0 or 0.0
-        self.sigma1 = p.sigma1 or 0.0
-        mats = _mode_matrices(cfg, scenario, gains)
+        self.Fs = self.law.Fs
+        mats = mode_matrices(p, loop, scenario, gains)
         self.force = np.zeros(_N)
-        self.force[:8] = mats["force"]
+        self.force[:N_STATE] = mats["force"]
         # Friction-free linear part: the forward-slip matrix without its friction terms.
         free = mats[SLIP_FORWARD].copy()
         free[V, ONE] += self.Fc / self.J
         free[V, V] += self.Fv / self.J
         self.free = np.zeros((_N, _N))
-        self.free[:8, :8] = free
+        self.free[:N_STATE, :N_STATE] = free
         self.stick = np.zeros((_N, _N))
-        self.stick[:8, :8] = mats[STICK]
-
-    def g(self, v: float) -> float:
-        return stribeck_curve(v, Fc=self.Fc, Fs=self.Fs, vs=self.vs)
+        self.stick[:N_STATE, :N_STATE] = mats[STICK]
 
     def applied(self, z: np.ndarray) -> float:
         return float(self.force @ z)
@@ -122,7 +113,7 @@ class _Plant:
 
         def rhs(t, z):
             dz = M @ z
-            dz[V] -= (mode * self.g(z[V]) + self.Fv * z[V]) / self.J
+            dz[V] -= self.law.slip_force(z[V], mode) / self.J
             return dz
         return rhs
 
@@ -130,50 +121,30 @@ class _Plant:
     def smooth_rhs(self, t, z):
         dz = self.free @ z
         v, x = z[V], z[X]
-        if self.model == "dahl":
-            rate = self.sigma0 * (v - abs(v) * x / self.Fc)
-            fr = x + self.Fv * v
-        else:
-            rate = v - self.sigma0 * abs(v) * x / self.g(v)
-            fr = self.sigma0 * x + self.sigma1 * rate + self.Fv * v
+        rate = self.law.state_rate(v, x)
         dz[X] = rate
-        dz[V] -= fr / self.J
+        dz[V] -= self.law.state_force(v, x, rate) / self.J
         return dz
 
     def smooth_jac(self, t, z):
         Jm = self.free.copy()
-        v, x = z[V], z[X]
-        sg = math.copysign(1.0, v) if v != 0.0 else 0.0
-        if self.model == "dahl":
-            dr_dv = self.sigma0 * (1.0 - sg * x / self.Fc)
-            dr_dx = -self.sigma0 * abs(v) / self.Fc
-            Jm[X, V], Jm[X, X] = dr_dv, dr_dx
-            Jm[V, X] -= 1.0 / self.J
-            Jm[V, V] -= self.Fv / self.J
-            return Jm
-        g = self.g(v)
-        dg = stribeck_curve_slope(v, Fc=self.Fc, Fs=self.Fs, vs=self.vs)
-        dr_dv = 1.0 - self.sigma0 * x * (sg / g - abs(v) * dg / g**2)
-        dr_dx = -self.sigma0 * abs(v) / g
+        dr_dv, dr_dx, dF_dv, dF_dx = self.law.partials(z[V], z[X])
         Jm[X, V], Jm[X, X] = dr_dv, dr_dx
-        Jm[V, V] -= (self.sigma1 * dr_dv + self.Fv) / self.J
-        Jm[V, X] -= (self.sigma0 + self.sigma1 * dr_dx) / self.J
+        Jm[V, V] -= dF_dv / self.J
+        Jm[V, X] -= dF_dx / self.J
         return Jm
 
     def friction(self, z: np.ndarray, mode: int) -> float:
         """The friction force ``F`` at state ``z`` (in stick: the applied force it balances)."""
         v, x = float(z[V]), float(z[X])
-        if self.model == "stribeck":
+        if self.friction_law == "stribeck":
             if mode == STICK:
                 return self.applied(z)
-            return mode * self.g(v) + self.Fv * v
-        if self.model == "dahl":
-            return x + self.Fv * v
-        rate = v - self.sigma0 * abs(v) * x / self.g(v)
-        return self.sigma0 * x + self.sigma1 * rate + self.Fv * v
+            return self.law.slip_force(v, mode)
+        return self.law.force(v, x)
 
 
-def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = None, *,
+def simulate_dynamic(cfg: Config, controller: Controller, scenario: Scenario | None = None, *,
                      gains: Gains | None = None) -> Trajectory:
     """Simulate ``controller`` on the Stribeck, Dahl or LuGre plant of ``cfg``.
 
@@ -185,28 +156,24 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         A controller output is not finite, the integrator fails, or the loop chatters.
     """
     scenario = Scenario() if scenario is None else scenario
-    if cfg.plant.model not in ("stribeck", "dahl", "lugre"):
-        raise SimulationError(f"plant.model = {cfg.plant.model!r} is not simulated here; "
+    if cfg.plant.friction_law not in ("stribeck", "dahl", "lugre"):
+        raise SimulationError(f"plant.model = {cfg.plant.friction_law!r} is not simulated here; "
                               "use symdesign.sim.exact.simulate")
+    check_controller(controller, cfg)
     if scenario.inner == "continuous" and gains is None:
         gains = Gains.of(controller)
-    plant = _Plant(cfg, scenario, gains)
-    hybrid = plant.model == "stribeck"
-    T, ratio, per_inner, h, n_samples = _timing(cfg, scenario)
+    loop = controller.loop
+    plant = _Plant(cfg, loop, scenario, gains)
+    friction_law = plant.friction_law
+    hybrid = friction_law == "stribeck"
+    T, ratio, per_inner, h, n_samples = timing(float(controller.T), int(controller.inner_ratio),
+                                               scenario)
     # The controller's output is held over T (continuous inner loop) or Ti (digital).
     holds = ratio if scenario.inner == "digital" else 1
     per_hold = ratio * per_inner // holds
     r_of = reference_function(cfg)
-    position = cfg.design.loop == "position"
-    y_index = Q if position else V
-    z, rec, smp, events = _start(controller, _N)
-
-    def disturbance(zz) -> float:
-        if scenario.disturbance == "step":
-            return STEP_DISTURBANCE * float(zz[ONE])
-        if scenario.disturbance == "sine":
-            return SINE_DISTURBANCE[0] * float(zz[S1])
-        return 0.0
+    y_index = Q if loop == "position" else V
+    z, rec, smp, events = start(controller, _N)
 
     def smooth_mode(zz) -> int:
         return int(np.sign(zz[V]))
@@ -216,8 +183,8 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         rec["q"].append(float(zz[Q]))
         rec["v"].append(float(zz[V]))
         rec["c"].append(float(zz[C]))
-        rec["u"].append(plant.applied(zz) - disturbance(zz))
-        rec["d"].append(disturbance(zz))
+        rec["u"].append(plant.applied(zz) - disturbance(scenario, zz))
+        rec["d"].append(disturbance(scenario, zz))
         rec["fr"].append(plant.friction(zz, mode))
         rec["mode"].append(mode)
 
@@ -228,14 +195,12 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         return SLIP_FORWARD if F > 0 else SLIP_BACKWARD
 
     def too_many(t):
-        if len(events) > _MAX_EVENTS_PER_SECOND * (t + T):
-            raise SimulationError(f"more than {_MAX_EVENTS_PER_SECOND} friction-mode switches "
-                                  f"per second by t={t:.6g} s: the loop chatters at zero velocity")
+        check_chatter(events, t + T, t)
 
     def solve(rhs, t0, t1, zz, points, ev, **kw):
         sol = solve_ivp(rhs, (t0, t1), zz, t_eval=points, events=ev, **kw)
         if sol.status == -1:
-            raise SimulationError(f"the integrator failed at t={t0:.6g} s ({plant.model} plant): "
+            raise SimulationError(f"the integrator failed at t={t0:.6g} s ({friction_law} plant): "
                                   f"{sol.message}")
         return sol
 
@@ -278,7 +243,7 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
             return y[V]
         ev.terminal = False
         atol = np.full(_N, 1e-10)
-        atol[X] = 1e-8 * (plant.Fc if plant.model == "dahl" else max(plant.Fs, 1e-300) / plant.sigma0)
+        atol[X] = 1e-8 * plant.law.state_scale()
         sol = solve(plant.smooth_rhs, t0, t_end, zz, points, [ev], method="Radau",
                     jac=plant.smooth_jac, rtol=SMOOTH_RTOL, atol=atol)
         for te, ze in zip(sol.t_events[0], sol.y_events[0]):
@@ -294,13 +259,13 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
         t = k * T
         r = r_of(t)
         y = float(z[y_index])
-        c = _finite(float(controller.outer_step(r, y)), "outer_step", k, T)
+        c = finite(float(controller.outer_step(r, y)), "outer_step", k, T)
         z[C] = c
         for i in range(holds):
             t_hold = t + i * per_hold * h
             if scenario.inner == "digital":
-                z[U] = _finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
-                               "inner_step", k, T)
+                z[U] = finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
+                              "inner_step", k, T)
             if hybrid and mode == STICK:          # a jump of the applied force may break it loose
                 new = mode_at_rest(z)
                 if new != mode:
@@ -308,7 +273,7 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
                     mode = new
             if i == 0:
                 for key, val in (("t", t), ("r", r), ("y", y), ("c", c),
-                                 ("u", plant.applied(z) - disturbance(z)),
+                                 ("u", plant.applied(z) - disturbance(scenario, z)),
                                  ("q", float(z[Q])), ("v", float(z[V]))):
                     smp[key].append(val)
                 record(t, z, mode if hybrid else smooth_mode(z))
@@ -329,7 +294,7 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
             except (OverflowError, FloatingPointError):
                 # An unstable loop: the state grew past what floats hold (|v/vs|^2 overflows).
                 raise SimulationError(f"the closed loop diverged by t={t_hold + per_hold * h:.6g} s "
-                                      f"({plant.model} plant, |q| = {abs(float(z[Q])):.3g}, "
+                                      f"({friction_law} plant, |q| = {abs(float(z[Q])):.3g}, "
                                       f"|v| = {abs(float(z[V])):.3g} at the start of that hold); "
                                       "the simulation stopped there") from None
             z = np.array(out[-1][1], dtype=float)
@@ -337,4 +302,4 @@ def simulate_dynamic(cfg: Config, controller: Any, scenario: Scenario | None = N
             if hybrid and mode == STICK:
                 z[V] = 0.0
 
-    return _trajectory(cfg, scenario, rec, smp, events, r_of, h, n_samples, plant=cfg.plant.model)
+    return trajectory(loop, T, scenario, rec, smp, events, r_of, h, n_samples, plant=friction_law)

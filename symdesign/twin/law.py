@@ -55,16 +55,25 @@ def _clamp(x: float, limit: float | None) -> float:
 
 
 class TwinLaw:
-    """The two-rate controller of one design, in plain Python floats."""
+    """The two-rate controller of one design, in plain Python floats.
+
+    It satisfies the :class:`~symdesign.sim.controller.Controller` protocol, so the
+    simulator runs it as it runs a generated controller: ``loop`` is ``"position"`` when
+    ``Pp`` is given, ``T = inner_ratio Ti`` unless given.
+    """
 
     def __init__(self, *, N1: Sequence[float], N2: Sequence[float], Dc: Sequence[float],
                  K: Sequence[float], Pv: float, Pp: float | None, Ti: float,
                  u_max: float | None = None, c_max: float | None = None,
-                 compensation: FrictionCompensation | None = None):
+                 compensation: FrictionCompensation | None = None,
+                 T: float | None = None, inner_ratio: int = 1):
         if abs(Dc[0] - 1.0) > 1e-12:
             raise ValueError(f"Dc(0) must be 1, got {Dc[0]}")
         self.N1, self.N2, self.Dc = list(N1), list(N2), list(Dc)
         self.K, self.Pv, self.Pp, self.Ti = list(K), Pv, Pp, Ti
+        self.loop = "velocity" if Pp is None else "position"
+        self.inner_ratio = inner_ratio
+        self.T = Ti * inner_ratio if T is None else T
         self.u_max, self.c_max = u_max, c_max
         self.compensation = compensation
         self.reset()
@@ -177,7 +186,8 @@ def twin_law(cfg: Config, numeric: dict[str, Any]) -> TwinLaw:
         N2=numeric["N2"] if deadbeat else [0.0],
         Dc=numeric["Dc"] if deadbeat else [1.0],
         K=numeric["K"], Pv=numeric["Pv"], Pp=numeric["Pp"], Ti=cfg.design.inner_period,
-        u_max=cfg.limits.u_max, c_max=cfg.limits.c_max, compensation=_compensation(cfg))
+        u_max=cfg.limits.u_max, c_max=cfg.limits.c_max, compensation=_compensation(cfg),
+        T=cfg.design.sample_time, inner_ratio=cfg.design.inner_ratio)
 
 
 def _compensation(cfg: Config) -> FrictionCompensation | None:

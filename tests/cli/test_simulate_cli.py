@@ -78,7 +78,8 @@ def test_controller_returning_nan_is_named_by_sample(tmp_path, capsys):
     bad = tmp_path / "bad.py"
     bad.write_text(
         "class Controller:\n"
-        "    K_0 = 0.3\n    Pv = 50.0\n"
+        "    loop, T, Ti, inner_ratio = 'velocity', 0.01, 0.0005, 20\n"
+        "    K, Pv, Pp = (0.3,), 50.0, None\n"
         "    def __init__(self):\n        self.k = 0\n"
         "    def reset(self):\n        self.k = 0\n"
         "    def outer_step(self, r, y):\n"

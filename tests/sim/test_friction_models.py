@@ -30,7 +30,11 @@ def with_plant(cfg, **plant):
 
 
 class ConstantForce:
-    """A 'controller' applying a constant force at every inner sample."""
+    """A 'controller' applying a constant force at every inner sample (no continuous
+    inner loop), at the default rates of a velocity loop."""
+
+    loop, T, Ti, inner_ratio = "velocity", 0.01, 0.0005, 20
+    K, Pv, Pp = (), None, None
 
     def __init__(self, u):
         self.u = u

@@ -17,12 +17,22 @@ PLANT = {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176}
 
 
 class ConstantForce:
-    """A 'controller' that applies u(t) = f(t) at every inner sample."""
+    """A 'controller' that applies u(t) = f(t) at every inner sample (no continuous inner
+    loop); ``at(cfg)`` gives it the configuration's loop and rates."""
+
+    loop, T, Ti, inner_ratio = "velocity", 0.01, 0.0005, 20
+    K, Pv, Pp = (), None, None
 
     def __init__(self, f):
         self.f = f
         self.t = 0.0
         self.dt = None
+
+    def at(self, cfg):
+        d = cfg.design
+        self.loop, self.T, self.Ti, self.inner_ratio = d.loop, d.sample_time, d.inner_period, d.inner_ratio
+        self.dt = d.inner_period
+        return self
 
     def reset(self):
         self.t = 0.0
@@ -40,8 +50,8 @@ def open_loop(f, *, duration, plant=PLANT, T=0.01, inner=0.0005):
     cfg = config_from_dict({"plant": plant, "design": {"loop": "velocity", "Pv": 1.0,
                                                        "sample_time": T,
                                                        "inner_sample_time": inner}})
-    ctl = ConstantForce(f)
-    ctl.dt = inner
+    ctl = ConstantForce(f).at(cfg)
+    assert ctl.dt == inner
     return simulate(cfg, ctl, Scenario(duration=duration, inner="digital"))
 
 

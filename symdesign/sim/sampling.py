@@ -1,0 +1,157 @@
+"""What both simulators share: the augmented state, its linear modes, the sampling.
+
+The plant with its linear controllers and signal generators lives in the augmented
+state
+
+``z = (q, v, w, c, u, sin Wt, cos Wt, 1)``
+
+(``w`` the continuous inner integrator, ``c`` the held outer command, ``u`` the held
+motor force of a digital inner loop, the sinusoidal disturbance's oscillator, and a
+constant for the affine terms); :mod:`symdesign.sim.ode` extends it by a friction
+state.  :func:`mode_matrices` gives ``z' = M z`` in each Coulomb friction mode, with the
+continuous inner loop's rows from :class:`~symdesign.designs.inner_loop.InnerLoop`.  The
+rest is the bookkeeping of a run: :func:`timing`, :func:`start`, :func:`finite`,
+:func:`disturbance`, :func:`check_chatter` and :func:`trajectory`.
+
+Examples
+--------
+>>> from symdesign.config import config_from_dict
+>>> from symdesign.sim.scenario import Scenario
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> T, ratio, per_inner, h, n = timing(0.01, 20, Scenario(duration=0.5))
+>>> ratio, per_inner, n
+(20, 2, 50)
+>>> M = mode_matrices(cfg.plant, "velocity", Scenario(inner="digital"), None)
+>>> float(M["force"][U]), float(M[STICK][V, U])      # stuck: the force does not move it
+(1.0, 0.0)
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from symdesign.config import Plant
+from symdesign.designs.inner_loop import InnerLoop
+from symdesign.sim.controller import Controller, Gains
+from symdesign.sim.scenario import SINE_DISTURBANCE, STEP_DISTURBANCE, Scenario, SimulationError
+from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
+
+__all__ = ["Q", "V", "W", "C", "U", "S1", "S2", "ONE", "N_STATE", "MAX_EVENTS_PER_SECOND",
+           "mode_matrices", "timing", "start", "finite", "disturbance", "check_chatter",
+           "trajectory"]
+
+#: Indices of the augmented state.
+Q, V, W, C, U, S1, S2, ONE = range(8)
+N_STATE = 8
+#: More friction-mode switches than this per simulated second: the loop chatters.
+MAX_EVENTS_PER_SECOND = 100_000
+
+
+def mode_matrices(plant: Plant, loop: str, scenario: Scenario, gains: Gains | None
+                  ) -> dict[Any, np.ndarray]:
+    """``M`` of each Coulomb friction mode, with the applied-force row ``"force"``
+    (``u + d = force z``).
+
+    With ``scenario.inner == "continuous"`` the inner loop's law (``u`` and ``w'``) is
+    :class:`~symdesign.designs.inner_loop.InnerLoop`'s with ``gains``; with the digital
+    one the motor force is the held ``u``.
+    """
+    J, Fc, Fv = plant.J, plant.Fc, plant.Fv
+    omega_d = 2 * math.pi * SINE_DISTURBANCE[1]
+    force = np.zeros(N_STATE)                 # u + d as a row over z
+    law = None
+    if scenario.inner == "continuous":
+        law = InnerLoop(loop=loop, K=gains.K[:1 if loop == "velocity" else 2], Pv=gains.Pv,
+                        Pp=gains.Pp)
+        row = law.force_row()
+        force[W], force[V], force[Q] = row["w"], row["v"], row["q"]
+    else:
+        force[U] = 1.0
+    if scenario.disturbance == "step":
+        force[ONE] += STEP_DISTURBANCE
+    elif scenario.disturbance == "sine":
+        force[S1] += SINE_DISTURBANCE[0]
+    out: dict[Any, np.ndarray] = {}
+    for mode in (SLIP_FORWARD, SLIP_BACKWARD, STICK):
+        M = np.zeros((N_STATE, N_STATE))
+        if mode != STICK:
+            M[Q, V] = 1.0
+            M[V] = force / J
+            M[V, V] -= Fv / J
+            M[V, ONE] -= mode * Fc / J
+        if law is not None:
+            # w' = Pv (rv - v); in stick v = 0 (M[W, V] is harmless).
+            row = law.integrator_row()
+            M[W, V], M[W, C], M[W, Q] = row["v"], row["c"], row["q"]
+        M[S1, S2] = omega_d
+        M[S2, S1] = -omega_d
+        out[mode] = M
+    out["force"] = force
+    return out
+
+
+def timing(T: float, ratio: int, scenario: Scenario) -> tuple[float, int, int, float, int]:
+    """``T``, the inner ratio, dense points per inner step, the dense step ``h`` and the
+    number of samples of a run."""
+    per_inner = max(1, math.ceil(scenario.resolution / ratio))
+    return T, ratio, per_inner, T / (ratio * per_inner), int(math.floor(scenario.duration / T + 1e-9))
+
+
+def finite(value: float, what: str, k: int, T: float) -> float:
+    """``value``, or :class:`SimulationError` naming the controller call and sample when it
+    is not finite."""
+    if not math.isfinite(value):
+        raise SimulationError(f"the controller's {what} returned {value!r} at sample k={k} "
+                              f"(t={k * T:.6g} s); the simulation stopped there")
+    return value
+
+
+def start(controller: Controller, size: int = N_STATE):
+    """The augmented state (``size`` entries) at ``t = 0``, after resetting ``controller``,
+    and empty dense, sample and event records."""
+    z = np.zeros(size)
+    z[S2], z[ONE] = 1.0, 1.0                   # sin(0) = 0, cos(0) = 1
+    controller.reset()
+    rec: dict[str, list[float]] = {k: [] for k in ("t", "q", "v", "c", "u", "d", "fr", "mode")}
+    smp: dict[str, list[float]] = {k: [] for k in ("t", "r", "y", "c", "u", "q", "v")}
+    events: list[tuple[float, int, int]] = []
+    return z, rec, smp, events
+
+
+def disturbance(scenario: Scenario, z: np.ndarray) -> float:
+    """The disturbance force ``d`` at the augmented state ``z``."""
+    if scenario.disturbance == "step":
+        return float(STEP_DISTURBANCE * z[ONE])
+    if scenario.disturbance == "sine":
+        return float(SINE_DISTURBANCE[0] * z[S1])
+    return 0.0
+
+
+def check_chatter(events: list, horizon: float, t: float) -> None:
+    """Raise :class:`SimulationError` when ``events`` holds more mode switches than
+    :data:`MAX_EVENTS_PER_SECOND` allows over ``horizon`` seconds (``t``: now)."""
+    if len(events) > MAX_EVENTS_PER_SECOND * horizon:
+        raise SimulationError(f"more than {MAX_EVENTS_PER_SECOND} friction-mode switches "
+                              f"per second by t={t:.6g} s: the loop chatters at zero velocity")
+
+
+def trajectory(loop: str, T: float, scenario: Scenario, rec, smp, events, r_of, h: float,
+               n_samples: int, **info: Any) -> Trajectory:
+    """The :class:`Trajectory` of the records a run filled (``info`` adds to its ``info``)."""
+    tt = np.array(rec["t"])
+    rr = np.array([r_of(x) for x in tt])
+    qq, vv = np.array(rec["q"]), np.array(rec["v"])
+    return Trajectory(
+        loop=loop, T=T, t=tt, r=rr, y=qq if loop == "position" else vv,
+        c=np.array(rec["c"]), u=np.array(rec["u"]), q=qq, v=vv, d=np.array(rec["d"]),
+        friction=np.array(rec["fr"]), mode=np.array(rec["mode"], dtype=int),
+        tk=np.array(smp["t"]), rk=np.array(smp["r"]), yk=np.array(smp["y"]),
+        ck=np.array(smp["c"]), uk=np.array(smp["u"]), qk=np.array(smp["q"]),
+        vk=np.array(smp["v"]), events=events,
+        info={"inner": scenario.inner, "disturbance": scenario.disturbance,
+              "dense_step": h, "duration": n_samples * T, **info},
+    )
