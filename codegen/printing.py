@@ -1,10 +1,12 @@
 """Print the control law's arithmetic with SymPy's code printers; templates only place it.
 
-The law (:mod:`symdesign.twin.law` states it) is built as SymPy expressions over
-symbols whose names are the target language's own spelling of the state and the
-constants (``self._r1`` in Python, ``s->r1`` and ``NAME_N1_0`` in C), then printed
-with :func:`sympy.pycode` / :func:`sympy.ccode`.  The printers put terms in SymPy's
-canonical order, so the same spec always prints the same text.
+The law is built as SymPy expressions over symbols whose names are the target
+language's own spelling of the state and the constants (``self._r1`` in Python,
+``s->r1`` and ``NAME_N1_0`` in C) — the inner loop's by
+:class:`~symdesign.designs.inner_loop.InnerLoop` itself (the numeric twin,
+:mod:`symdesign.twin.law`, states the whole law independently) — then printed with
+:func:`sympy.pycode` / :func:`sympy.ccode`.  The printers put terms in SymPy's canonical
+order, so the same spec always prints the same text.
 
 Examples
 --------
@@ -18,6 +20,8 @@ from __future__ import annotations
 from typing import Any
 
 import sympy as sp
+
+from symdesign.designs.inner_loop import InnerLoop
 
 __all__ = ["constants", "outer_terms", "inner_terms", "number", "compensation_terms",
            "compensation_constants", "compensation_fields"]
@@ -79,25 +83,33 @@ def outer_terms(spec: dict[str, Any], lang: str) -> str:
 
 
 def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
-    """The inner law's right-hand sides: ``rv``, ``u*`` and the integrator increment."""
+    """The inner law's right-hand sides: ``rv``, ``u*`` and the integrator increment.
+
+    They are :class:`~symdesign.designs.inner_loop.InnerLoop`'s law, evaluated on the
+    target language's symbols of the gains and the state.
+
+    Examples
+    --------
+    >>> inner_terms({"name": "p", "loop": "position", "K": [1.0, 2.0]}, "c")
+    {'rv': 'p_Pp*(c - q)', 'u': '-p_K_0*v - p_K_1*q + s->w', 'dw': 'p_Pv*p_Ti*(rv - v)'}
+    """
     n = _names(spec, lang)
     sym = sp.Symbol
+    const = n["const"]
+    position = spec["loop"] == "position"
+    law = InnerLoop(loop=spec["loop"], K=tuple(sym(const(f"K_{i}")) for i in range(len(spec["K"]))),
+                    Pv=sym(const("Pv")), Pp=sym(const("Pp")) if position else None, Ti=sym(const("Ti")))
     c, q, v, w = sym("c"), sym("q"), sym("v"), sym(n["state"]("w"))
-    rv_name = sym("rv")
-    if spec["loop"] == "velocity":
-        rv = c
-        u = _sum([(1, w), (-1, sym(n["const"]("K_0")) * v)])
-    else:
-        rv = sym(n["const"]("Pp")) * (c - q)
-        u = _sum([(1, w), (-1, sym(n["const"]("K_0")) * v), (-1, sym(n["const"]("K_1")) * q)])
-    incr = sym(n["const"]("Ti")) * sym(n["const"]("Pv")) * (rv_name - v)
+    rv = law.velocity_demand(c, q)
+    u = law.force(w, q, v)
+    incr = law.integrator_increment(sym("rv"), v)
     comp = spec.get("compensation")
     if comp is not None:
         u = u + _compensation_force(comp, n)
     return {"rv": _print(rv, lang), "u": _print(u, lang), "dw": _print(incr, lang)}
 
 
-# ---------------------------------------------------------------- friction compensation (issue 7)
+# ---------------------------------------------------------------- friction compensation
 # The compensation adds to the inner law (README, "Friction compensation"):
 #   dfc   = max(-Fc, dfc + Ti gamma (sv (u1 - Fv_half (v + v1) - J_Ti (v - v1)) - Fc - dfc))
 #           only while slipping one way over the last Ti (sgn v1 = sgn v = sv != 0): the

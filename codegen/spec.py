@@ -25,14 +25,12 @@ import math
 import re
 from typing import Any
 
+from symdesign.designs.inner_loop import INNER_METHOD
 from symdesign.errors import ConfigError
 from symdesign.symbolic.derivation import source_hash
 
 __all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec"]
 
-INNER_METHOD = ("forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held "
-                "while the motor force is saturated and the error drives it further "
-                "(conditional-integration anti-windup)")
 
 #: What the inner loop of a ``friction = "lugre"`` design assumes (README, "Dynamic friction models").
 LUGRE_NOTE = ("design model: the LuGre linearization at rest restricted to z = q (presliding: the "
@@ -81,7 +79,7 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
         "config": cfg.to_dict(),
         "derivation_hash": source_hash(),
     }
-    if cfg.design.friction == "lugre":
+    if cfg.design.design_model == "lugre":
         # Only LuGre designs carry the note, so the specs of the others are unchanged.
         spec["design_model_note"] = LUGRE_NOTE
     if cfg.compensation.enabled:

@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE1_T 0.01
 #define POS_CASE1_TI 0.0005
 #define POS_CASE1_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE1_LOOP "position"
+#define POS_CASE1_K_0 1.5091860457477533
+#define POS_CASE1_K_1 532.0298635732316
+#define POS_CASE1_PV 50.975
+#define POS_CASE1_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

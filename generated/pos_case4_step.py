@@ -61,6 +61,11 @@ class Controller:
     Pv: float = 50.975
     Ti: float = 0.0005
     Pp: float = 1500.0
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v, K_1 on q), Pv, Pp.
+    loop: str = "position"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0, K_1)
 
     def __init__(self) -> None:
         self.reset()

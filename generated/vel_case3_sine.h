@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE3_SINE_T 0.01
 #define VEL_CASE3_SINE_TI 0.0005
 #define VEL_CASE3_SINE_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE3_SINE_LOOP "velocity"
+#define VEL_CASE3_SINE_K_0 0.9024
+#define VEL_CASE3_SINE_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

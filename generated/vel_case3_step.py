@@ -56,6 +56,12 @@ class Controller:
     K_0: float = 0.9024
     Pv: float = 50.975
     Ti: float = 0.0005
+    Pp: float | None = None
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v), Pv.
+    loop: str = "velocity"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0,)
 
     def __init__(self) -> None:
         self.reset()

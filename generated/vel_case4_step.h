@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE4_STEP_T 0.01
 #define VEL_CASE4_STEP_TI 0.0005
 #define VEL_CASE4_STEP_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE4_STEP_LOOP "velocity"
+#define VEL_CASE4_STEP_K_0 0.3423999999999999
+#define VEL_CASE4_STEP_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {
