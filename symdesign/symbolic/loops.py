@@ -1,12 +1,17 @@
 """The hierarchical loops and their closed-loop transfer function ``Tf(s)``.
 
-Velocity loop (DESIGN.md §3)::
+Velocity loop (docs/method.md §3)::
 
     u = w - K v,   w' = Pv (rv - v)          Tf = v / rv
 
 Position loop::
 
     u = w - K1 v - K2 q,   w' = Pv (rv - v),   rv = Pp (rp - q)      Tf = q / rp
+
+This is the symbolic statement of the inner loop, the one the closed forms are derived
+from; the numeric one that the simulator, the effort search and the code printers use is
+:class:`symdesign.designs.inner_loop.InnerLoop` (tests/designs/test_inner_loop.py checks
+that both give the same closed loop).
 
 The gains ``K`` come from the design model.  The plant that forms ``Tf`` is a choice
 (``deadbeat_model``): the design model itself (``"design"``), or the viscous-only

@@ -12,15 +12,14 @@ sine     ``A sin(omega t)``  ``A sin(wT) q``    ``1 - 2 cos(omega T) q + q^2``
 =======  ==================  =================  ==============================
 
 The thesis rounds ``2 cos(0.02) = 1.9996`` to 2, which turns the sinusoid's internal
-model into a ramp's (DESIGN.md §5); :func:`round_significant` reproduces that only
-when asked (``[reference] round_digits``).
+model into a ramp's (docs/method.md §5); the evaluation
+(:meth:`~symdesign.symbolic.derivation.Derivation.evaluate`) reproduces that only when
+asked (``[reference] round_digits``).
 
 Examples
 --------
 >>> internal_model("sine")[1]
 [1, -2*cos(T*omega), 1]
->>> round_significant(1.99960, 4)
-2.0
 """
 
 from __future__ import annotations
@@ -29,7 +28,7 @@ import sympy as sp
 
 from symdesign.symbolic.symbols import A, T, omega
 
-__all__ = ["KINDS", "internal_model", "round_significant"]
+__all__ = ["KINDS", "internal_model"]
 
 KINDS = ("step", "ramp", "sine")
 
@@ -44,7 +43,3 @@ def internal_model(kind: str) -> tuple[list[sp.Expr], list[sp.Expr]]:
         return [sp.S.Zero, A * sp.sin(omega * T)], [sp.S.One, -2 * sp.cos(omega * T), sp.S.One]
     raise ValueError(f"reference kind {kind!r} is not one of {', '.join(KINDS)}")
 
-
-def round_significant(x: float, digits: int) -> float:
-    """``x`` rounded to ``digits`` significant digits (the thesis's printed precision)."""
-    return float(f"{float(x):.{digits}g}")

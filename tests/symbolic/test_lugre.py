@@ -1,22 +1,20 @@
-"""The symbolic LuGre model: linearization against numerical Jacobians, and its design."""
+"""The symbolic LuGre model: linearization against numerical Jacobians.
 
-import control
+The LuGre design (the design model ``friction = "lugre"``: its gains, closed loop and
+the nonlinear plant in presliding) is tested in tests/designs/test_lugre_design.py.
+"""
+
 import numpy as np
 import pytest
 import sympy as sp
-from scipy.integrate import solve_ivp
 
-from symdesign.config import config_from_dict
-from symdesign.errors import ParameterError
-from symdesign.sim.friction_laws import lugre_bristle_rate
+from symdesign.sim.friction_laws import FrictionLaw, lugre_bristle_rate
 from symdesign.symbolic.plants.lugre import (
     LUGRE_SYMBOLS,
-    design_position_loop,
     linearize_lugre,
     lugre_controllability,
     lugre_dynamics,
     lugre_observability,
-    position_loop_gains,
     velocity_loop_polynomial,
 )
 from symdesign.symbolic.symbols import s
@@ -120,67 +118,23 @@ def test_velocity_loop_with_integral_keeps_a_pole_at_zero():
     assert poly.degree() == 3 and poly.coeff_monomial(1) == 0     # s divides it, for any gain
 
 
-def lugre_cfg(method="settling", **plant):
-    p = {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176, "model": "lugre", "Fs": 0.35, "vs": 0.01,
-         "sigma0": 1e5, "sigma1": 30.0} | plant
-    return config_from_dict({"plant": p, "design": {"loop": "position", "method": method}})
 
-
-@pytest.mark.parametrize("method", ["settling", "itae"])
-@pytest.mark.parametrize("sigma0", [1e3, 1e5])
-def test_position_loop_design_matches_acker_and_the_target(method, sigma0):
-    d = design_position_loop(lugre_cfg(method, sigma0=sigma0))
-    np.testing.assert_allclose(np.poly(d.closed_loop()), d.target, rtol=1e-9)
-    poles = np.roots(d.target)
-    # acker's rank test needs a balanced model: time in units of 1/w, v in w, xi in 1/w.
-    w = abs(poles).max()
-    T = np.diag([1.0, w, 1.0 / w])
-    Ti = np.linalg.inv(T)
-    k_scaled = np.asarray(control.acker(Ti @ d.A @ T / w, Ti @ d.B / w, poles / w)).ravel()
-    k = k_scaled @ Ti
-    np.testing.assert_allclose([d.K2, d.K1, -d.Ki], k, rtol=1e-8)
-
-
-def test_position_loop_gains_are_closed_forms():
-    c0, c1, c2 = sp.symbols("c0 c1 c2")
-    g = position_loop_gains(s**3 + c2 * s**2 + c1 * s + c0)
-    J, Fv, sigma0, sigma1 = (LUGRE_SYMBOLS[k] for k in ("J", "Fv", "sigma0", "sigma1"))
-    assert sp.simplify(g["K1"] - (J * c2 - Fv - sigma1)) == 0
-    assert sp.simplify(g["K2"] - (J * c1 - sigma0)) == 0
-    assert sp.simplify(g["Ki"] - J * c0) == 0
-
-
-def test_design_needs_a_lugre_plant():
-    cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
-                            "design": {"loop": "position"}})
-    with pytest.raises(ParameterError, match="plant.model = 'coulomb'"):
-        design_position_loop(cfg)
-
-
-def test_design_on_the_nonlinear_plant_in_presliding_follows_the_linear_loop():
-    """A small step keeps the bristles in presliding: the nonlinear LuGre loop follows the
-    linear design, with an error that shrinks in proportion to the step."""
-    cfg = lugre_cfg()
-    p = cfg.plant
-    d = design_position_loop(cfg)
-    pars = {"J": p.J, "Fc": p.Fc, "Fv": p.Fv, "Fs": p.Fs, "vs": p.vs, "sigma0": p.sigma0,
-            "sigma1": p.sigma1}
-    f = numeric_rhs(pars)
-    t = np.linspace(0, 0.03, 301)
-    lin = control.ss(d.closed_loop(), np.array([[0.0], [0.0], [1.0]]), np.eye(3), 0)
-    base = control.forced_response(lin, t, np.ones_like(t)).states[0]
-
-    def error(r):
-        def rhs(_, x):
-            q, v, z, xi = x
-            u = -d.K2 * q - d.K1 * v + d.Ki * xi          # q measured; q = z to first order
-            return [*f(np.array([q, v, z]), u), r - q]
-        sol = solve_ivp(rhs, (0, t[-1]), np.zeros(4), t_eval=t, method="Radau",
-                        rtol=1e-10, atol=1e-16)
-        return float(np.max(np.abs(sol.y[0] / r - base)))
-
-    # Measured: 1.16 at r = 1e-7 (the loop cancels most of the bristle stiffness, K2 ~
-    # -0.97 sigma0, so it is very sensitive to the nonlinearity), 3.0e-2 at 1e-8, 2.8e-3
-    # at 1e-9, 2.8e-4 at 1e-10.
-    small, smaller = error(1e-9), error(1e-10)
-    assert small < 1e-2 and 5 < small / smaller < 20, (small, smaller)
+def test_the_simulators_lugre_law_is_the_symbolic_one():
+    """sim.friction_laws.FrictionLaw (what the ODE simulator integrates) states the same
+    bristle rate and friction force as symbolic/plants/friction.py, and its partial
+    derivatives are the symbolic ones off the kink."""
+    rng = np.random.default_rng(13)
+    dyn = lugre_dynamics()
+    q, v, z = dyn.x
+    rate_sym = dyn.f[2]
+    for _ in range(10):
+        p = random_plant(rng)
+        law = FrictionLaw(name="lugre", **{k: p[k] for k in ("Fc", "Fv", "Fs", "vs", "sigma0", "sigma1")})
+        vv = rng.choice([-1, 1]) * p["vs"] * rng.uniform(0.2, 3.0)
+        zz = rng.uniform(-1, 1) * p["Fc"] / p["sigma0"]
+        at = {v: vv, z: zz} | {LUGRE_SYMBOLS[k]: x for k, x in p.items()}
+        assert law.state_rate(vv, zz) == pytest.approx(float(rate_sym.subs(at)), rel=1e-12, abs=1e-15)
+        assert law.force(vv, zz) == pytest.approx(float(dyn.friction.subs(at)), rel=1e-12, abs=1e-15)
+        want = [float(sp.diff(e, x).subs(at)) for e in (rate_sym, dyn.friction) for x in (v, z)]
+        dr_dv, dr_dx, dF_dv, dF_dx = law.partials(vv, zz)
+        np.testing.assert_allclose([dr_dv, dr_dx, dF_dv, dF_dx], want, rtol=1e-10)

@@ -22,8 +22,8 @@ Examples
 >>> v, z = sp.symbols("v z")
 >>> friction_force("tanh", v)
 Fc*tanh(lam*v) + Fv*v
->>> design_damping("tanh"), design_damping("lugre"), design_stiffness("lugre")
-(Fc*lam + Fv, Fv + sigma1, sigma0)
+>>> design_damping("tanh"), design_damping("lugre")
+(Fc*lam + Fv, Fv + sigma1)
 >>> bristle_rate(v, z)
 -sigma0*z*Abs(v)/(Fc + (-Fc + Fs)*exp(-v**2/vs**2)) + v
 """
@@ -35,7 +35,7 @@ import sympy as sp
 from symdesign.symbolic.symbols import Fc, Fs, Fv, J, lam, sigma0, sigma1, vs
 
 __all__ = ["MODELS", "DESIGN_MODELS", "friction_force", "equation_of_motion", "design_damping",
-           "design_stiffness", "stribeck_curve", "bristle_rate"]
+           "stribeck_curve", "bristle_rate"]
 
 MODELS = ("omit", "tanh", "sgn", "lugre")
 DESIGN_MODELS = ("omit", "tanh", "lugre")
@@ -89,10 +89,3 @@ def design_damping(model: str) -> sp.Expr:
         return sp.diff(friction_force(model, v, z), v).subs({v: 0, z: 0})
     return sp.diff(friction_force(model, v), v).subs(v, 0)
 
-
-def design_stiffness(model: str) -> sp.Expr:
-    """``dF/dz`` at rest: LuGre's bristle stiffness ``sigma0``; 0 for the static models."""
-    if model != "lugre":
-        return sp.S.Zero
-    v, z = sp.symbols("v z", real=True)
-    return sp.diff(friction_force(model, v, z), z).subs({v: 0, z: 0})

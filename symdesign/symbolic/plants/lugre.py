@@ -1,4 +1,4 @@
-"""The LuGre friction model in SymPy: equations of motion, linearization at rest, design.
+"""The LuGre friction model in SymPy: equations of motion, linearization at rest, loops.
 
 State ``x = (q, v, z)`` (position, velocity, mean bristle deflection), input ``u``::
 
@@ -28,15 +28,13 @@ rank 2 for every plant.  The minimal realization is ``(z, v)`` — with the outp
 controllable for every plant, observable from ``q`` always and from ``v`` iff
 ``sigma0 != 0``.
 
-**Design.**  Velocity loop ``u = w - K1 v - K2 z``, ``w' = Pv (rv - v)``: the plant
+**The velocity loop.**  ``u = w - K1 v - K2 z``, ``w' = Pv (rv - v)``: the plant
 ``V/U = s / (J s^2 + (Fv + sigma1) s + sigma0)`` has a zero at ``s = 0`` (a constant
 force only deflects the bristles), which the integrator cancels: the closed loop's
 characteristic polynomial has the factor ``s`` for *every* gain
-(:func:`velocity_loop_polynomial`), so that structure cannot be placed.  The position
-loop works: ``u = -K1 v - K2 z + Ki xi``, ``xi' = r - q``, a third-order loop whose
-gains place ``(s^2 + 2 zeta wn s + wn^2)(s + p)`` (the thesis's target with an extra
-real pole, default ``p = 5 zeta wn``) or the third-order ITAE polynomial
-(:func:`position_loop_gains`, :func:`design_position_loop`).
+(:func:`velocity_loop_polynomial`), so that structure cannot be placed; the design model
+``[design] friction = "lugre"`` therefore takes the position loop only
+(:func:`symdesign.symbolic.statespace.linearize`, ``z = q``).
 
 Examples
 --------
@@ -57,21 +55,16 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
-import numpy as np
 import sympy as sp
 
-from symdesign.symbolic.placement import placement_gains
-from symdesign.symbolic.plants.friction import bristle_rate, stribeck_curve
-from symdesign.symbolic.specs import itae_polynomial, loop_specs, target_polynomial
+from symdesign.symbolic.plants.friction import bristle_rate, friction_force, stribeck_curve
 from symdesign.symbolic.statespace import LinearModel, Rank, presliding_jacobian
-from symdesign.symbolic.symbols import PRIMARY, Fc, Fs, Fv, J, s, sigma0, sigma1, vs
+from symdesign.symbolic.symbols import Fc, Fs, Fv, J, s, sigma0, sigma1, vs
 
 __all__ = ["Fs", "vs", "sigma0", "sigma1", "LUGRE_SYMBOLS", "stribeck_curve", "LuGreDynamics",
            "lugre_dynamics", "linearize_lugre", "lugre_controllability", "lugre_observability",
-           "velocity_loop_polynomial", "position_loop_target", "position_loop_gains",
-           "LuGreDesign", "design_position_loop"]
+           "velocity_loop_polynomial"]
 
 #: name -> symbol of the LuGre plant's parameters.
 LUGRE_SYMBOLS: dict[str, sp.Symbol] = {"J": J, "Fc": Fc, "Fv": Fv, "Fs": Fs, "vs": vs,
@@ -96,7 +89,7 @@ class LuGreDynamics:
 def lugre_dynamics() -> LuGreDynamics:
     """The LuGre plant's equations of motion in ``(q, v, z)``."""
     zdot = bristle_rate(_v, _z)
-    friction = sigma0 * _z + sigma1 * zdot + Fv * _v
+    friction = friction_force("lugre", _v, _z)
     f = sp.Matrix([_v, (_u - friction) / J, zdot])
     return LuGreDynamics(x=sp.Matrix([_q, _v, _z]), u=_u, f=f, friction=friction)
 
@@ -170,101 +163,3 @@ def velocity_loop_polynomial() -> sp.Expr:
     A[2, 1] = -Pv
     return sp.expand((s * sp.eye(3) - A).det())
 
-
-def position_loop_target(method: str = "settling", *, extra_pole: sp.Expr | None = None
-                         ) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """``(zeta, wn, target)`` of the third-order LuGre position loop.
-
-    ``"settling"``: the thesis's ``s^2 + 2 zeta wn s + wn^2`` (:func:`loop_specs`) times
-    ``s + p``, ``p = extra_pole`` (default ``5 zeta wn``); ``"itae"``: the third-order
-    ITAE polynomial at the second-order ``wn`` (``wn Ts = 8``).
-    """
-    zeta, wn, _ = loop_specs("position", method)
-    if method == "itae":
-        return zeta, wn, itae_polynomial(3, wn)
-    p = 5 * zeta * wn if extra_pole is None else extra_pole
-    return zeta, wn, sp.expand(target_polynomial("position", zeta, wn) * (s + p))
-
-
-def _augmented() -> LinearModel:
-    """``(z, v, xi)`` with ``xi' = -q = -z`` (the reference enters with ``+r``)."""
-    lm = _minimal("position")
-    A = sp.zeros(3, 3)
-    A[:2, :2] = lm.A
-    A[2, 0] = -1
-    B = sp.Matrix([lm.B[0], lm.B[1], 0])
-    return LinearModel(loop="position", states=("z", "v", "xi"), A=A, B=B,
-                       C=sp.Matrix([[1, 0, 0]]), D=sp.zeros(1, 1))
-
-
-def position_loop_gains(target: sp.Expr) -> dict[str, sp.Expr]:
-    """Closed-form gains of ``u = -K2 z - K1 v + Ki xi`` placing ``target`` (cubic in s).
-
-    Examples
-    --------
-    >>> c0, c1, c2 = sp.symbols("c0 c1 c2")
-    >>> position_loop_gains(s**3 + c2*s**2 + c1*s + c0)
-    {'K2': J*c1 - sigma0, 'K1': -Fv + J*c2 - sigma1, 'Ki': J*c0}
-    """
-    k = placement_gains(_augmented(), target)          # u = -k x, x = (z, v, xi)
-    return {"K2": k[0], "K1": k[1], "Ki": sp.simplify(-k[2])}
-
-
-@dataclass(frozen=True)
-class LuGreDesign:
-    """A numeric pole placement on the LuGre linearization (position loop)."""
-
-    K1: float
-    K2: float
-    Ki: float
-    target: tuple[float, ...]
-    A: np.ndarray
-    B: np.ndarray
-
-    def closed_loop(self) -> np.ndarray:
-        """``A - B k`` of the augmented state ``(z, v, xi)``, ``k = (K2, K1, -Ki)``."""
-        return self.A - self.B @ np.array([[self.K2, self.K1, -self.Ki]])
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"K1": self.K1, "K2": self.K2, "Ki": self.Ki, "target": list(self.target)}
-
-
-def design_position_loop(cfg: Any, *, extra_pole: float | None = None) -> LuGreDesign:
-    """Pole placement of the LuGre position loop for a configuration.
-
-    ``cfg`` is a :class:`~symdesign.config.Config` with ``[plant] model = "lugre"``
-    (``J, Fv, sigma0, sigma1``) and the specs of ``[design]`` (``method``,
-    ``settling_time``, ``overshoot``).
-
-    Examples
-    --------
-    >>> from symdesign.config import config_from_dict
-    >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176,
-    ...     "model": "lugre", "Fs": 0.35, "vs": 0.01, "sigma0": 1e5, "sigma1": 30.0},
-    ...     "design": {"loop": "position"}})
-    >>> d = design_position_loop(cfg)
-    >>> np.round(np.sort(np.linalg.eigvals(d.closed_loop()).real))   # 5 zeta wn; zeta wn twice
-    array([-1660.,  -332.,  -332.])
-    >>> round(d.K1, 3), round(d.K2, 1), round(d.Ki, 1)    # K2 < 0: the bristles are stiffer
-    (-24.674, -96934.2, 882930.2)
-    """
-    from symdesign.errors import ParameterError
-    p = cfg.plant
-    if p.model != "lugre":
-        raise ParameterError(f"plant.model = {p.model!r}: the LuGre design needs "
-                             "plant.model = 'lugre' with sigma0 and sigma1")
-    subs = {PRIMARY[k]: v for k, v in cfg.numbers().items() if k in PRIMARY}
-    _, _, target = position_loop_target(cfg.design.method, extra_pole=extra_pole)
-    poly = sp.Poly(sp.expand(target.subs(subs)), s)
-    lead, *rest = (complex(c).real for c in poly.all_coeffs())
-    coeffs = (1.0, *(c / lead for c in rest))
-    c = sp.symbols("c0:3")
-    gains = position_loop_gains(s**3 + c[2] * s**2 + c[1] * s + c[0])
-    values = {J: p.J, Fv: p.Fv, sigma0: p.sigma0, sigma1: p.sigma1,
-              c[2]: coeffs[1], c[1]: coeffs[2], c[0]: coeffs[3]}
-    lm = _augmented()
-    return LuGreDesign(
-        K1=float(gains["K1"].subs(values)), K2=float(gains["K2"].subs(values)),
-        Ki=float(gains["Ki"].subs(values)), target=tuple(float(x) for x in coeffs),
-        A=np.array(lm.A.subs(values).evalf(), dtype=float),
-        B=np.array(lm.B.subs(values).evalf(), dtype=float))
