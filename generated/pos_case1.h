@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: ab9b78204f977d75de59b284acec19b28b9885674d06575f0cb39ae6caa11cea.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: b08aa5548653f1f887e89e2ba4d696de6d75004dda865bc9f4f90a6786cc9063.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: ab9b78204f977d75de59b284acec19b28b9885674d06575f0cb39ae6caa11cea.
+Derivation hash: 4b855b4cba2432b1; spec hash: b08aa5548653f1f887e89e2ba4d696de6d75004dda865bc9f4f90a6786cc9063.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 04bad06e6b6175b516bb235042038d4b23549105cfccd540cedcb7ec2e336589.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: b844bdc4adbe02eb8162c20c6c67d2a60d9336b3c4ecbf34edcb4461dd5e0001.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

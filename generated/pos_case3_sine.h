@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: fafae94508cdca423addb978d0d78bf017574e382096842dee1390fc9584b65c.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 4964d38ef7e3418325977a459560cf2c1e3bcb77581a8d11a34ad9cf11c33d1a.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: fafae94508cdca423addb978d0d78bf017574e382096842dee1390fc9584b65c.
+Derivation hash: 4b855b4cba2432b1; spec hash: 4964d38ef7e3418325977a459560cf2c1e3bcb77581a8d11a34ad9cf11c33d1a.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: cc85973d4d45be6fc0719bfeb3cb49dd33889cccbc319df28c7f35d824312c8c.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 3d4e992093024c20de3a9d7abcff584ed470af0cc4459d670e734650e10e6d06.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

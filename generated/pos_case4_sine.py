@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: cc85973d4d45be6fc0719bfeb3cb49dd33889cccbc319df28c7f35d824312c8c.
+Derivation hash: 4b855b4cba2432b1; spec hash: 3d4e992093024c20de3a9d7abcff584ed470af0cc4459d670e734650e10e6d06.
 
 Design parameters::
 

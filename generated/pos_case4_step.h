@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 71fb9d18c1021cfd070cdefbf5f59c16c2909adfe7c23aedfefeefccd151462f.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 3dcca94c5a33ab39fef3cb489db8d14d825026dd45649eddac6bb9fdba7f78a7.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

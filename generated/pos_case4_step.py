@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: 71fb9d18c1021cfd070cdefbf5f59c16c2909adfe7c23aedfefeefccd151462f.
+Derivation hash: 4b855b4cba2432b1; spec hash: 3dcca94c5a33ab39fef3cb489db8d14d825026dd45649eddac6bb9fdba7f78a7.
 
 Design parameters::
 

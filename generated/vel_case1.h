@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 5df73307dcaa635165796eadea7f576ae34546a04a86f90ab95ebc41c2f0171f.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 64cc2692d59bd1e0923fc911e51c30d3bd08fa32b30cd2404f01d19ba4599fb6.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

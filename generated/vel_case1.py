@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: 5df73307dcaa635165796eadea7f576ae34546a04a86f90ab95ebc41c2f0171f.
+Derivation hash: 4b855b4cba2432b1; spec hash: 64cc2692d59bd1e0923fc911e51c30d3bd08fa32b30cd2404f01d19ba4599fb6.
 
 Design parameters::
 

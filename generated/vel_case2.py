@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: 0cd2238d741c3ffb79108bb4c01d001f0f3066f8d0a074b9d9dd7d4fe190aa2f.
+Derivation hash: 4b855b4cba2432b1; spec hash: 8fe969caa354a058d92c30702fd1673824e722455f9b3833b6ec9e585ac858b9.
 
 Design parameters::
 

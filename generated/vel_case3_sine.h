@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: a06fc3340f0afe1fe4ef555c8fafd21a51cddbbd9e0969343aa81065686222ab.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 2096463ce095476534036054c168c859622d1ce3c86a22736909b89f39a9baa5.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: a06fc3340f0afe1fe4ef555c8fafd21a51cddbbd9e0969343aa81065686222ab.
+Derivation hash: 4b855b4cba2432b1; spec hash: 2096463ce095476534036054c168c859622d1ce3c86a22736909b89f39a9baa5.
 
 Design parameters::
 

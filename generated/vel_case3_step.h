@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 82679b93dcc7e2a0d5ed172491e8ddad492548ab9bbd22fe5b929b1b1679fe21.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 0d9f05ccebf4a6a8888abe6165d2a6e7ede40f763c1b0c1dbc7e5ce669ae73fa.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 678cd0af013c38d70f19bd2bde3bad71bb033da3fb8522c8272bb48451c0a8a1.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 531ee4df81c24af359fba9cb90447f50c4ace1da21309f2c4df8084cc1bca0d3.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

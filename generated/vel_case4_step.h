@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: b04967242c9f568046f62a86c85f3be60560cc7f6667533f949b5019a4a682d5.
+ * Derivation hash: 4b855b4cba2432b1; spec hash: 9e7fa847c281171291ab3dea465d36e6525f7769d63f9477610c22d41c297822.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

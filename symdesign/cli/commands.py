@@ -16,7 +16,7 @@
     With ``[compensation]`` configured, ``--inner`` defaults to ``digital`` (the compensation
     lives in the generated digital inner loop) and ``--inner continuous`` is an error.
 ``symdesign compare CONFIG.toml [...same scenario flags...] [--plot FILE.png] [--json] [--baselines]``
-    The four cases of DESIGN.md section 7 in one figure and one metrics table
+    The four cases of docs/method.md §7 in one figure and one metrics table
     (``--baselines``: and the PID baselines; ``simulate --controller pid|pid_ff`` runs one).
 ``symdesign report [--out report] [--root .] [--quiet]``
     The thesis's chapter 3 (48 runs) as ``report.html`` with figures, ``report.json``.
@@ -133,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-# ---------------------------------------------------------------- PID baselines (issue 7)
+# ---------------------------------------------------------------- PID baselines
 
 def _baseline_flags(simulate_parser, compare_parser) -> None:
     simulate_parser.add_argument(
@@ -157,7 +157,7 @@ def _baseline_runs(cfg, sc, kinds: tuple[str, ...] = ("pid", "pid_ff")) -> dict[
 # ---------------------------------------------------------------- end of PID baselines
 
 
-# ---------------------------------------------------------------- friction compensation (issue 7)
+# ---------------------------------------------------------------- friction compensation
 
 def _inner_loop(args, cfg) -> str:
     """``--inner``, defaulting to ``digital`` when ``[compensation]`` is configured (the
@@ -176,7 +176,7 @@ def _inner_loop(args, cfg) -> str:
 # ---------------------------------------------------------------- end of friction compensation
 
 
-# ---------------------------------------------------------------- effort-limited deadbeat (issue 7)
+# ---------------------------------------------------------------- effort-limited deadbeat
 
 def _effort_parser(sub, common) -> None:
     ef = sub.add_parser("effort", help="effort-limited deadbeat: settling samples and peak command/force "
@@ -380,7 +380,7 @@ def _cmd_simulate(args) -> int:
         _write_trace(args.trace, tr)
     if args.plot:
         from symdesign.sim.plots import plot_response
-        what = (f"{cfg.design.friction}, {cfg.design.controller}" if args.controller == "generated"
+        what = (f"{cfg.design.design_model}, {cfg.design.controller}" if args.controller == "generated"
                 else args.controller)
         plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {what}, "
                       f"{cfg.reference.kind}, disturbance {sc.disturbance}" + _plant_label(cfg))
@@ -393,7 +393,8 @@ def _cmd_simulate(args) -> int:
 
 def _plant_label(cfg) -> str:
     """``", lugre plant"`` for a dynamic-friction true plant; nothing for Coulomb."""
-    return "" if cfg.plant.model == "coulomb" else f", {cfg.plant.model} plant"
+    law = cfg.plant.friction_law
+    return "" if law == "coulomb" else f", {law} plant"
 
 
 def _write_trace(path: str, tr) -> None:

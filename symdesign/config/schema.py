@@ -182,7 +182,7 @@ class Config:
         never change another design's numbers.
         """
         d, r = self.design, self.reference
-        lugre = d.friction == "lugre"
+        lugre = d.design_model == "lugre"
         out = {
             "J": self.plant.J, "Fc": self.plant.Fc, "Fv": self.plant.Fv,
             "lam": d.lam, "T": d.sample_time, "Ts": d.settling_time,

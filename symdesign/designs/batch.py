@@ -75,12 +75,12 @@ def _check_values(name: str, x: np.ndarray, cfg: Config) -> None:
         "PO": (lambda v: (v > 0) & (v < 1), "in (0, 1) (the overshoot as a fraction)"),
         "Pv": (lambda v: v > 0, "> 0"), "Pp": (lambda v: v > 0, "> 0"),
         "omega": (lambda v: v > 0, "> 0 (rad/s)"), "A": (lambda v: v != 0, "non-zero"),
-        "lam": ((lambda v: v > 0) if cfg.design.friction == "tanh" else (lambda v: v == v),
+        "lam": ((lambda v: v > 0) if cfg.design.design_model == "tanh" else (lambda v: v == v),
                 "> 0 with friction = 'tanh'"),
         # The LuGre design model's bristles (0, and unused, with the other design models).
-        "sigma0": ((lambda v: v > 0) if cfg.design.friction == "lugre" else (lambda v: v == 0),
+        "sigma0": ((lambda v: v > 0) if cfg.design.design_model == "lugre" else (lambda v: v == 0),
                    "> 0 with friction = 'lugre' (0 otherwise)"),
-        "sigma1": ((lambda v: v >= 0) if cfg.design.friction == "lugre" else (lambda v: v == 0),
+        "sigma1": ((lambda v: v >= 0) if cfg.design.design_model == "lugre" else (lambda v: v == 0),
                    ">= 0 with friction = 'lugre' (0 otherwise)"),
     }
     ok, what = rules[name]

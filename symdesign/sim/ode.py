@@ -4,10 +4,10 @@ These friction laws (:class:`~symdesign.sim.friction_laws.FrictionLaw`) are nonl
 the exact matrix-exponential path of :mod:`symdesign.sim.exact` does not apply.  Here the
 same augmented state ``z = (q, v, w, c, u, sin Wt, cos Wt, 1)``
 (:mod:`symdesign.sim.sampling`) — extended by the friction state (Dahl's ``Fd``, LuGre's
-bristle deflection ``z``) — is integrated with :func:`scipy.integrate.solve_ivp` over each interval in which the controller's output
-is held: one outer sample ``T`` with the continuous inner loop, one inner sample
-``Ti`` with the digital one.  The controller, the scenario, the gains and the
-returned :class:`~symdesign.sim.trajectory.Trajectory` are those of
+bristle deflection ``z``) — is integrated with :func:`scipy.integrate.solve_ivp` over
+each interval in which the controller's output is held: one outer sample ``T`` with the
+continuous inner loop, one inner sample ``Ti`` with the digital one.  The controller, the
+scenario, the gains and the returned :class:`~symdesign.sim.trajectory.Trajectory` are those of
 :func:`symdesign.sim.exact.simulate`, which calls :func:`simulate_dynamic` for every
 friction law but ``"coulomb"``; so metrics, plots and the command line work unchanged.
 
