@@ -186,6 +186,13 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
     """Evaluate the design of ``cfg`` from its (cached) closed forms, at the configured
     degrees (``[design] peak_command`` and ``peak_force`` are not looked at here).
 
+    Examples
+    --------
+    >>> from symdesign.config import load_config
+    >>> d = closed_form_design(load_config("examples/velocity_settling.toml", ["design.peak_command=1.5"]))
+    >>> d.effort is None, round(d.N1[0], 6)                    # the minimal solution, no search
+    (True, 2.136004)
+
     Missing ``Pv``/``Pp`` are chosen by :data:`symdesign.designs.tuning.CRITERION`.
 
     Raises

@@ -129,6 +129,12 @@ class Gains:
         ------
         SimulationError
             The controller has no continuous inner loop (``Pv`` is ``None``).
+
+        Examples
+        --------
+        >>> from symdesign.sim.loader import load_module
+        >>> Gains.of(load_module("generated/pos_case1.py").Controller()).Pp
+        1500.0
         """
         if controller.Pv is None:
             raise SimulationError("the controller has no continuous inner loop (its Pv is None); "

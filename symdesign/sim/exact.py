@@ -123,6 +123,15 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
 
     Same arguments and result as :func:`simulate`.
 
+    Examples
+    --------
+    >>> from symdesign.config import load_config
+    >>> from symdesign.sim.loader import generated_controller
+    >>> cfg = load_config("examples/velocity_settling.toml")
+    >>> tr = simulate_coulomb(cfg, generated_controller(cfg), Scenario(duration=0.1))
+    >>> len(tr.tk), round(float(tr.yk[-1]), 3)         # the Coulomb friction holds it back
+    (11, 0.983)
+
     Raises
     ------
     SimulationError

@@ -81,7 +81,17 @@ class FrictionLaw:
 
     @classmethod
     def of(cls, plant: Plant) -> FrictionLaw:
-        """The friction law of a configuration's ``[plant]``."""
+        """The friction law of a configuration's ``[plant]``.
+
+        Examples
+        --------
+        >>> from symdesign.config import config_from_dict
+        >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176, "model": "dahl",
+        ...                                   "sigma0": 1e3}, "design": {"loop": "velocity"}})
+        >>> law = FrictionLaw.of(cfg.plant)
+        >>> law.name, law.Fs, law.state_rate(0.0, 0.1)           # at rest the state holds
+        ('dahl', 0.28, 0.0)
+        """
         return cls(name=plant.friction_law, Fc=plant.Fc, Fv=plant.Fv,
                    Fs=plant.Fs if plant.Fs is not None else plant.Fc,
                    vs=plant.vs if plant.vs is not None else 1.0,

@@ -103,7 +103,17 @@ def timing(T: float, ratio: int, scenario: Scenario) -> tuple[float, int, int, f
 
 def finite(value: float, what: str, k: int, T: float) -> float:
     """``value``, or :class:`SimulationError` naming the controller call and sample when it
-    is not finite."""
+    is not finite.
+
+    Examples
+    --------
+    >>> finite(0.5, "outer_step", 3, 0.01)
+    0.5
+    >>> finite(float("nan"), "outer_step", 3, 0.01)     # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.sim.scenario.SimulationError: the controller's outer_step returned nan at sample k=3 ...
+    """
     if not math.isfinite(value):
         raise SimulationError(f"the controller's {what} returned {value!r} at sample k={k} "
                               f"(t={k * T:.6g} s); the simulation stopped there")
@@ -112,7 +122,16 @@ def finite(value: float, what: str, k: int, T: float) -> float:
 
 def start(controller: Controller, size: int = N_STATE):
     """The augmented state (``size`` entries) at ``t = 0``, after resetting ``controller``,
-    and empty dense, sample and event records."""
+    and empty dense, sample and event records.
+
+    Examples
+    --------
+    >>> class Quiet:
+    ...     def reset(self): pass
+    >>> z, rec, smp, events = start(Quiet())
+    >>> z.tolist(), sorted(smp), events
+    ([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0], ['c', 'q', 'r', 't', 'u', 'v', 'y'], [])
+    """
     z = np.zeros(size)
     z[S2], z[ONE] = 1.0, 1.0                   # sin(0) = 0, cos(0) = 1
     controller.reset()
@@ -123,7 +142,15 @@ def start(controller: Controller, size: int = N_STATE):
 
 
 def disturbance(scenario: Scenario, z: np.ndarray) -> float:
-    """The disturbance force ``d`` at the augmented state ``z``."""
+    """The disturbance force ``d`` at the augmented state ``z``.
+
+    Examples
+    --------
+    >>> z = np.zeros(N_STATE)
+    >>> z[S1], z[ONE] = 0.5, 1.0
+    >>> disturbance(Scenario(disturbance="step"), z), disturbance(Scenario(disturbance="sine"), z)
+    (-1.0, 0.25)
+    """
     if scenario.disturbance == "step":
         return float(STEP_DISTURBANCE * z[ONE])
     if scenario.disturbance == "sine":
@@ -133,7 +160,15 @@ def disturbance(scenario: Scenario, z: np.ndarray) -> float:
 
 def check_chatter(events: list, horizon: float, t: float) -> None:
     """Raise :class:`SimulationError` when ``events`` holds more mode switches than
-    :data:`MAX_EVENTS_PER_SECOND` allows over ``horizon`` seconds (``t``: now)."""
+    :data:`MAX_EVENTS_PER_SECOND` allows over ``horizon`` seconds (``t``: now).
+
+    Examples
+    --------
+    >>> check_chatter([(0.0, 0, 1)] * 3, 1e-5, 0.0)        # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.sim.scenario.SimulationError: more than 100000 friction-mode switches per second ...
+    """
     if len(events) > MAX_EVENTS_PER_SECOND * horizon:
         raise SimulationError(f"more than {MAX_EVENTS_PER_SECOND} friction-mode switches "
                               f"per second by t={t:.6g} s: the loop chatters at zero velocity")
@@ -141,7 +176,16 @@ def check_chatter(events: list, horizon: float, t: float) -> None:
 
 def trajectory(loop: str, T: float, scenario: Scenario, rec, smp, events, r_of, h: float,
                n_samples: int, **info: Any) -> Trajectory:
-    """The :class:`Trajectory` of the records a run filled (``info`` adds to its ``info``)."""
+    """The :class:`Trajectory` of the records a run filled (``info`` adds to its ``info``).
+
+    Examples
+    --------
+    >>> class Quiet:
+    ...     def reset(self): pass
+    >>> _, rec, smp, events = start(Quiet())
+    >>> trajectory("velocity", 0.01, Scenario(), rec, smp, events, lambda t: 1.0, 5e-4, 0).info["inner"]
+    'continuous'
+    """
     tt = np.array(rec["t"])
     rr = np.array([r_of(x) for x in tt])
     qq, vv = np.array(rec["q"]), np.array(rec["v"])

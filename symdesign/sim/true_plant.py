@@ -36,6 +36,14 @@ def true_plant(cfg: Config, tab: EffortTable, *, duration: float = 0.5) -> list[
 
     The limits are met on the linear model; on the true plant the feedback ``N2 y``
     sees the friction, so the peaks differ (this is how much).
+
+    Examples
+    --------
+    >>> from symdesign.config import load_config
+    >>> from symdesign.designs.effort import table_of
+    >>> cfg = load_config("examples/velocity_settling.toml", ["design.max_extra_degree=0"])
+    >>> [sorted(col) for col in true_plant(cfg, table_of(cfg), duration=0.1)]
+    [['peak_command', 'peak_force', 'settling_time']]
     """
     d = minimal_design(cfg)
     out = []
