@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 1e3601b33b4c4241a5d1118dbbddb98c8b780aee4acbce37367ca84a7d2dea23.
+ * Derivation hash: 8c434df9431219de; spec hash: a25db946f1b801106c9728831d4caa90e0eee2fd96ca38c96cf0f8279628c539.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H
@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE1_T 0.01
 #define POS_CASE1_TI 0.0005
 #define POS_CASE1_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE1_LOOP "position"
+#define POS_CASE1_K_0 1.5091860457477533
+#define POS_CASE1_K_1 532.0298635732316
+#define POS_CASE1_PV 50.975
+#define POS_CASE1_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

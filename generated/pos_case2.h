@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 4a54866cbc588d2ea2283cdfaf38f4a5b18f0b3815b5ead51d3add3718a393bd.
+ * Derivation hash: 8c434df9431219de; spec hash: b5efba8e8f6d4dff5195f93341412fb3d48691055b0612dea19e53db6a58b396.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H
@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE2_T 0.01
 #define POS_CASE2_TI 0.0005
 #define POS_CASE2_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE2_LOOP "position"
+#define POS_CASE2_K_0 0.9491860457477533
+#define POS_CASE2_K_1 532.0298635732316
+#define POS_CASE2_PV 50.975
+#define POS_CASE2_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7c68662dcc6d9a13; spec hash: 4a54866cbc588d2ea2283cdfaf38f4a5b18f0b3815b5ead51d3add3718a393bd.
+Derivation hash: 8c434df9431219de; spec hash: b5efba8e8f6d4dff5195f93341412fb3d48691055b0612dea19e53db6a58b396.
 
 Design parameters::
 
@@ -57,6 +57,11 @@ class Controller:
     Pv: float = 50.975
     Ti: float = 0.0005
     Pp: float = 1500.0
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v, K_1 on q), Pv, Pp.
+    loop: str = "position"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0, K_1)
 
     def __init__(self) -> None:
         self.reset()

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 966b05cc8cf8a1496890f15eb7dd15467864427089aa46691c29d37762e28ad3.
+ * Derivation hash: 8c434df9431219de; spec hash: 6c686d318d1ab8f46109f69d1d23842846eff44961064df07466be7f131977f7.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H
@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE3_SINE_T 0.01
 #define POS_CASE3_SINE_TI 0.0005
 #define POS_CASE3_SINE_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE3_SINE_LOOP "position"
+#define POS_CASE3_SINE_K_0 1.5091860457477533
+#define POS_CASE3_SINE_K_1 532.0298635732316
+#define POS_CASE3_SINE_PV 50.975
+#define POS_CASE3_SINE_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7c68662dcc6d9a13; spec hash: 966b05cc8cf8a1496890f15eb7dd15467864427089aa46691c29d37762e28ad3.
+Derivation hash: 8c434df9431219de; spec hash: 6c686d318d1ab8f46109f69d1d23842846eff44961064df07466be7f131977f7.
 
 Design parameters::
 
@@ -62,6 +62,11 @@ class Controller:
     Pv: float = 50.975
     Ti: float = 0.0005
     Pp: float = 1500.0
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v, K_1 on q), Pv, Pp.
+    loop: str = "position"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0, K_1)
 
     def __init__(self) -> None:
         self.reset()

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 3980a74a69e2c969c30dc54d68dc0cf564a6b84b23e727d8a44f51b28ac44e9f.
+ * Derivation hash: 8c434df9431219de; spec hash: 2a5adb62d3343e3286a383dd2ca8135b25940d6e3a35cab412435adbf071b22b.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H
@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE3_STEP_T 0.01
 #define POS_CASE3_STEP_TI 0.0005
 #define POS_CASE3_STEP_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE3_STEP_LOOP "position"
+#define POS_CASE3_STEP_K_0 1.5091860457477533
+#define POS_CASE3_STEP_K_1 532.0298635732316
+#define POS_CASE3_STEP_PV 50.975
+#define POS_CASE3_STEP_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 5324ef36a648c790234a1e335892cec799514cd272bbe981aeca80011d086a22.
+ * Derivation hash: 8c434df9431219de; spec hash: 2c3d99edb675c4ef11824a43148b3666b56997ea733d9036d2e1098d640da0c8.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H
@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE4_SINE_T 0.01
 #define POS_CASE4_SINE_TI 0.0005
 #define POS_CASE4_SINE_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE4_SINE_LOOP "position"
+#define POS_CASE4_SINE_K_0 0.9491860457477533
+#define POS_CASE4_SINE_K_1 532.0298635732316
+#define POS_CASE4_SINE_PV 50.975
+#define POS_CASE4_SINE_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

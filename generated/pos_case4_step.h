@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: f6f52578411fc41633259c8a813a91684e8e50d6a8a6069e1410e01bd9465456.
+ * Derivation hash: 8c434df9431219de; spec hash: 1ef268d661e37380177a9517dfd540afef2918f3e9a6936d99c9e04cf51e2283.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H
@@ -15,6 +15,13 @@ extern "C" {
 #define POS_CASE4_STEP_T 0.01
 #define POS_CASE4_STEP_TI 0.0005
 #define POS_CASE4_STEP_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v, K_1 on q), Pv, Pp. */
+#define POS_CASE4_STEP_LOOP "position"
+#define POS_CASE4_STEP_K_0 0.9491860457477533
+#define POS_CASE4_STEP_K_1 532.0298635732316
+#define POS_CASE4_STEP_PV 50.975
+#define POS_CASE4_STEP_PP 1500.0
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 1e5dbd8d1b0b11ff2314e1c0c6d6d122da42979d0dfd64d82ee3d7cdd5379bd6.
+ * Derivation hash: 8c434df9431219de; spec hash: 76e9c35984a445a5963132adb9cc18ceb9c1feeb66bb820f17ee7e6f4eb38046.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H
@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE1_T 0.01
 #define VEL_CASE1_TI 0.0005
 #define VEL_CASE1_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE1_LOOP "velocity"
+#define VEL_CASE1_K_0 0.9024
+#define VEL_CASE1_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

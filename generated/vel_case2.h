@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: a4734c5d1f167a5369b64a388c9097be3d21fb1ee4d6d2e29c1b046b6984c0e5.
+ * Derivation hash: 8c434df9431219de; spec hash: 91fdf75548b2f5120903981c01d44cdb0dff307b4b0fbf6ab65fc97203991224.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H
@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE2_T 0.01
 #define VEL_CASE2_TI 0.0005
 #define VEL_CASE2_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE2_LOOP "velocity"
+#define VEL_CASE2_K_0 0.3423999999999999
+#define VEL_CASE2_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7c68662dcc6d9a13; spec hash: a4734c5d1f167a5369b64a388c9097be3d21fb1ee4d6d2e29c1b046b6984c0e5.
+Derivation hash: 8c434df9431219de; spec hash: 91fdf75548b2f5120903981c01d44cdb0dff307b4b0fbf6ab65fc97203991224.
 
 Design parameters::
 
@@ -54,6 +54,12 @@ class Controller:
     K_0: float = 0.3423999999999999
     Pv: float = 50.975
     Ti: float = 0.0005
+    Pp: float | None = None
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v), Pv.
+    loop: str = "velocity"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0,)
 
     def __init__(self) -> None:
         self.reset()

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 5764bf42f7f3559a31e53582c887ac941aef448995ca75014caf2c7357d77e7c.
+ * Derivation hash: 8c434df9431219de; spec hash: e43c212c94f1e509a1641e5259a4aeadb229fa642da331c90cb20ecee6fb5285.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H
@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE3_SINE_T 0.01
 #define VEL_CASE3_SINE_TI 0.0005
 #define VEL_CASE3_SINE_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE3_SINE_LOOP "velocity"
+#define VEL_CASE3_SINE_K_0 0.9024
+#define VEL_CASE3_SINE_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 74098efcb1b65dc19ffd82f4bc74eb61b508b0487ae245ad8e2df0ab33b91ba3.
+ * Derivation hash: 8c434df9431219de; spec hash: 4ce8e599bc0cc575ef973aa78c00b9c380c418bd71dc23a3e41265b821d7112b.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H
@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE3_STEP_T 0.01
 #define VEL_CASE3_STEP_TI 0.0005
 #define VEL_CASE3_STEP_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE3_STEP_LOOP "velocity"
+#define VEL_CASE3_STEP_K_0 0.9024
+#define VEL_CASE3_STEP_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

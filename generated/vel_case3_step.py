@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7c68662dcc6d9a13; spec hash: 74098efcb1b65dc19ffd82f4bc74eb61b508b0487ae245ad8e2df0ab33b91ba3.
+Derivation hash: 8c434df9431219de; spec hash: 4ce8e599bc0cc575ef973aa78c00b9c380c418bd71dc23a3e41265b821d7112b.
 
 Design parameters::
 
@@ -56,6 +56,12 @@ class Controller:
     K_0: float = 0.9024
     Pv: float = 50.975
     Ti: float = 0.0005
+    Pp: float | None = None
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v), Pv.
+    loop: str = "velocity"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0,)
 
     def __init__(self) -> None:
         self.reset()

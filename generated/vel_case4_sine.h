@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 4bbbb32b3d4c6e8dcaf176ac616fc0526738bead3cd74750524dff97bceb8190.
+ * Derivation hash: 8c434df9431219de; spec hash: ea5dbb7636410f4aec469583fdb8565e7bca24beed45d634f57d567fe0456a03.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H
@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE4_SINE_T 0.01
 #define VEL_CASE4_SINE_TI 0.0005
 #define VEL_CASE4_SINE_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE4_SINE_LOOP "velocity"
+#define VEL_CASE4_SINE_K_0 0.3423999999999999
+#define VEL_CASE4_SINE_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

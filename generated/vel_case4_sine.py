@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7c68662dcc6d9a13; spec hash: 4bbbb32b3d4c6e8dcaf176ac616fc0526738bead3cd74750524dff97bceb8190.
+Derivation hash: 8c434df9431219de; spec hash: ea5dbb7636410f4aec469583fdb8565e7bca24beed45d634f57d567fe0456a03.
 
 Design parameters::
 
@@ -57,6 +57,12 @@ class Controller:
     K_0: float = 0.3423999999999999
     Pv: float = 50.975
     Ti: float = 0.0005
+    Pp: float | None = None
+    # The Controller protocol (symdesign.sim.controller): the loop kind, the inner rate and
+    # the continuous inner loop's gains K = (K_0 on v), Pv.
+    loop: str = "velocity"
+    inner_ratio: int = INNER_RATIO
+    K: tuple[float, ...] = (K_0,)
 
     def __init__(self) -> None:
         self.reset()

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7c68662dcc6d9a13; spec hash: 3efe50da8346076ad9316cdf54c558287d436c8361ea5bd0c60cf64f03fa5427.
+ * Derivation hash: 8c434df9431219de; spec hash: 82b6c6e32f7c2aabf5ea883d0712ad82d695edfc7881d4b46081306ec70bfc47.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
@@ -15,6 +15,11 @@ extern "C" {
 #define VEL_CASE4_STEP_T 0.01
 #define VEL_CASE4_STEP_TI 0.0005
 #define VEL_CASE4_STEP_INNER_RATIO 20
+/* The Controller protocol's facts (as symdesign.sim.controller states them): the loop kind
+ * and the continuous inner loop's gains K (K_0 on v), Pv. */
+#define VEL_CASE4_STEP_LOOP "velocity"
+#define VEL_CASE4_STEP_K_0 0.3423999999999999
+#define VEL_CASE4_STEP_PV 50.975
 
 /* All the controller's memory: no dynamic allocation. */
 typedef struct {

@@ -190,7 +190,8 @@ def _effort_parser(sub, common) -> None:
 
 
 def _cmd_effort(args) -> int:
-    from symdesign.designs.effort import chosen_row, table_of, true_plant
+    from symdesign.designs.effort import chosen_row, table_of
+    from symdesign.sim.true_plant import true_plant
     cfg = load_config(args.config, args.overrides)
     tab = table_of(cfg)
     if tab.peak_command_limit is not None or tab.peak_force_limit is not None:
@@ -384,7 +385,7 @@ def _cmd_simulate(args) -> int:
         _write_trace(args.trace, tr)
     if args.plot is not None:
         from symdesign.sim.plots import plot_response
-        what = (f"{cfg.design.friction}, {cfg.design.controller}" if args.controller == "generated"
+        what = (f"{cfg.design.design_model}, {cfg.design.controller}" if args.controller == "generated"
                 else args.controller)
         plot_response(tr, args.plot, title=f"{cfg.design.loop} loop, {what}, "
                       f"{cfg.reference.kind}, disturbance {sc.disturbance}" + _plant_label(cfg))
@@ -397,7 +398,8 @@ def _cmd_simulate(args) -> int:
 
 def _plant_label(cfg) -> str:
     """``", lugre plant"`` for a dynamic-friction true plant; nothing for Coulomb."""
-    return "" if cfg.plant.model == "coulomb" else f", {cfg.plant.model} plant"
+    law = cfg.plant.friction_law
+    return "" if law == "coulomb" else f", {law} plant"
 
 
 def _check_outputs(args) -> None:

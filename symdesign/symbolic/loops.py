@@ -8,6 +8,11 @@ Position loop::
 
     u = w - K1 v - K2 q,   w' = Pv (rv - v),   rv = Pp (rp - q)      Tf = q / rp
 
+This is the symbolic statement of the inner loop, the one the closed forms are derived
+from; the numeric one that the simulator, the effort search and the code printers use is
+:class:`symdesign.designs.inner_loop.InnerLoop` (tests/designs/test_inner_loop.py checks
+that both give the same closed loop).
+
 The gains ``K`` come from the design model.  The plant that forms ``Tf`` is a choice
 (``deadbeat_model``): the design model itself (``"design"``), or the viscous-only
 linear part ``Fv`` with the design model's gains (``"viscous"``) — which is what the
