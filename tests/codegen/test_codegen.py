@@ -706,16 +706,34 @@ def test_output_path_is_a_regular_file(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
 
 
+def _without_file_permission_override():
+    """In the child, before exec: drop CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH from the
+    bounding set, so that even root obeys a folder's mode bits (``prctl(PR_CAPBSET_DROP)``)."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (1, 2):                       # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH
+        if libc.prctl(24, cap, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP) failed")
+
+
 def test_unwritable_output_folder(tmp_path, capsys):
-    if os.geteuid() == 0:
-        pytest.skip("running as root: chmod 0o500 does not stop root from writing, so this "
-                    "sub-case cannot be set up (the regular-file case above still runs)")
+    """A folder the user may not write into is one line, and nothing is written.
+
+    Root writes anywhere; as root (CI), ``generate`` runs in a child process without the
+    capability to override file permissions, so the folder's mode holds for it too.
+    """
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o500)
+    argv = ["generate", VEL, "--out", str(ro), "--name", "vel"]
     try:
-        _one_line_error(capsys, main(["generate", VEL, "--out", str(ro), "--name", "vel"]),
-                        str(ro))
+        if os.geteuid() == 0:
+            run = subprocess.run([sys.executable, "-m", "symdesign", *argv], capture_output=True, text=True,
+                                 preexec_fn=_without_file_permission_override, timeout=300)
+            assert run.returncode == 2 and run.stdout == "", (run.returncode, run.stderr)
+            assert run.stderr.count("\n") == 1 and run.stderr.startswith("symdesign: error: ")
+            assert str(ro) in run.stderr and "Traceback" not in run.stderr
+        else:
+            _one_line_error(capsys, main(argv), str(ro))
         assert list(ro.iterdir()) == []
     finally:
         ro.chmod(0o700)
