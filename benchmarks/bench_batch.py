@@ -155,7 +155,9 @@ def _pool_of_one(sw, spec):
 
     def one(tasks, *, workers, client, on_rows):
         from concurrent.futures import as_completed
-        pool = sw._pool(1)
+
+        from symdesign.sweep.executors import _pool
+        pool = _pool(1)
         try:
             for fut in as_completed([pool.submit(sw.simulate_chunk, t) for t in tasks]):
                 on_rows(fut.result())

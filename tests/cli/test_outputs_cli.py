@@ -27,7 +27,7 @@ def no_simulation(monkeypatch):
 
     # Imported first: a module that binds simulate at import must not keep the stand-in.
     import symdesign.studies.cases
-    import symdesign.sweep.run as sweep_run
+    import symdesign.sweep.workers as sweep_run
 
     assert symdesign.studies.cases.simulate is exact.simulate
     for module in (exact, sweep_run, symdesign.studies.cases):

@@ -155,7 +155,7 @@ def test_a_name_with_a_trailing_newline_is_refused(tmp_path, one_line_error, nam
 
 
 def test_vary_ranges_are_matched_whole():
-    from symdesign.sweep.run import _PERCENT
+    from symdesign.sweep.spec import _PERCENT
     assert _PERCENT.fullmatch("±20%") and not _PERCENT.fullmatch("±20%\n")
 
 

@@ -11,7 +11,7 @@ from symdesign.cli import main
 from symdesign.errors import ConfigError, ParameterError
 from symdesign.sim.exact import Scenario
 from symdesign.sim.metrics import METRIC_KEYS
-from symdesign.sweep import run as sweep_mod
+from symdesign.sweep import executors as sweep_mod
 from symdesign.sweep.run import SweepError, SweepSpec, columns, draw, parse_vary, read_table, run_sweep
 from symdesign.sweep.summary import summarize
 

@@ -1,0 +1,186 @@
+"""What a sweep computes: the perturbed ranges, the samples drawn up front, the table's columns.
+
+Examples
+--------
+>>> from symdesign.config import config_from_dict
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> v = parse_vary("Fc=0.1:0.4", cfg)
+>>> (v.name, v.lo, v.hi), columns(SweepSpec(cfg, (v,), samples=1))[:3]
+(('Fc', 0.1, 0.4), ('sample', 'Fc', 'settling_time'))
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from symdesign.config import Config
+from symdesign.errors import ConfigError, ParameterError, SymdesignError
+from symdesign.sim.exact import Scenario
+from symdesign.sim.metrics import METRIC_KEYS
+
+#: Version of the table and its sidecar metadata.
+TABLE_FORMAT = 1
+
+__all__ = ["TABLE_FORMAT", "VARY_NAMES", "MAX_SAMPLES", "SweepError", "Vary", "parse_vary", "SweepSpec",
+           "columns", "draw"]
+
+#: The parameters a sweep perturbs: the true plant's.
+VARY_NAMES = ("J", "Fc", "Fv")
+#: The most samples one sweep may draw (its parameter array and table stay below ~100 MB).
+MAX_SAMPLES = 1_000_000
+_DESIGN_PARAMETERS = ("lam", "Pv", "Pp", "T", "Ts", "PO", "settling_time", "overshoot", "sample_time")
+
+
+class SweepError(SymdesignError):
+    """A sweep cannot run or resume (an incompatible table, no Dask, a lost cluster)."""
+
+
+# ------------------------------------------------------------------------------- ranges
+
+@dataclass(frozen=True)
+class Vary:
+    """One perturbed parameter: ``name`` uniform in ``[lo, hi]`` (``text``: as given)."""
+
+    name: str
+    lo: float
+    hi: float
+    text: str = ""
+
+    def plain(self) -> dict[str, Any]:
+        return {"name": self.name, "lo": self.lo, "hi": self.hi}
+
+
+# Matched with fullmatch ("$" alone would also match before a trailing newline).
+_PERCENT = re.compile(r"(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%")
+
+
+def parse_vary(text: str, cfg: Config) -> Vary:
+    """Parse ``NAME=±P%`` (also ``NAME=+-P%``) or ``NAME=LO:HI`` against ``cfg``'s nominal values.
+
+    ``±P%`` is the range ``nominal (1 ± P/100)``.  The range must keep the parameter
+    physical: ``J > 0``, ``Fc >= 0``, ``Fv >= 0``.
+
+    Raises
+    ------
+    ConfigError
+        Not of that form, or not one of :data:`VARY_NAMES`.
+    ParameterError
+        A negative or non-finite width, ``LO > HI``, or a non-physical range.
+    """
+    if "=" not in text:
+        raise ConfigError(f"--vary {text!r} is not of the form NAME=±P% or NAME=LO:HI "
+                          "(for example J=±20% or Fc=0.1:0.4)")
+    name, rng = (s.strip() for s in text.split("=", 1))
+    if name not in VARY_NAMES:
+        if name in _DESIGN_PARAMETERS:
+            raise ConfigError(f"--vary {text!r}: {name} is a design parameter, and the controller is "
+                              "designed once on the nominal configuration; vary the true plant's "
+                              + ", ".join(VARY_NAMES))
+        raise ConfigError(f"--vary {text!r}: unknown parameter {name!r}; valid names are "
+                          + ", ".join(VARY_NAMES))
+    nominal = float(getattr(cfg.plant, name))
+    m = _PERCENT.fullmatch(rng)
+    try:
+        if m:
+            pct = float(m.group(1))
+            if not (math.isfinite(pct) and pct >= 0):
+                raise ParameterError(f"--vary {text!r}: the width {m.group(1)}% must be a finite number >= 0")
+            lo, hi = nominal * (1 - pct / 100), nominal * (1 + pct / 100)
+        elif ":" in rng:
+            a, b = rng.split(":", 1)
+            lo, hi = float(a), float(b)
+        else:
+            raise ValueError
+    except ValueError:
+        raise ConfigError(f"--vary {text!r} is not of the form NAME=±P% or NAME=LO:HI "
+                          "(for example J=±20% or Fc=0.1:0.4)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ParameterError(f"--vary {text!r}: the range [{lo!r}, {hi!r}] must be finite")
+    if lo > hi:
+        raise ParameterError(f"--vary {text!r}: LO = {lo!r} exceeds HI = {hi!r}; give LO <= HI")
+    if name == "J" and lo <= 0:
+        raise ParameterError(f"--vary {text!r} makes J non-physical (down to {lo:.6g}); the inertia "
+                             "must stay > 0, so keep the width below 100 %")
+    if name != "J" and lo < 0:
+        raise ParameterError(f"--vary {text!r} makes {name} negative (down to {lo:.6g}); friction "
+                             "must stay >= 0, so keep the width at most 100 %")
+    return Vary(name=name, lo=lo, hi=hi, text=text)
+
+
+# --------------------------------------------------------------------------------- spec
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep computes: nominal configuration, ranges, samples, seed, scenario, specs.
+
+    ``settling_spec`` (seconds) and ``overshoot_spec`` (percent) default to the
+    configuration's ``design.settling_time`` and ``design.overshoot``.  A sample meets
+    the specs when its simulation finished, its settling time is at most
+    ``settling_spec`` and its overshoot is at most ``overshoot_spec`` (the overshoot
+    condition is skipped where the metric does not apply: ramp and sine references).
+    """
+
+    config: Config
+    vary: tuple[Vary, ...]
+    samples: int
+    seed: int = 0
+    scenario: Scenario = field(default_factory=Scenario)
+    settling_spec: float | None = None
+    overshoot_spec: float | None = None
+
+    def __post_init__(self):
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
+            raise ParameterError(f"--samples {self.samples!r} must be a whole number >= 1")
+        if self.samples > MAX_SAMPLES:
+            raise ParameterError(f"--samples {self.samples!r} is more than the {MAX_SAMPLES} samples a "
+                                 "sweep may have; split it into several sweeps with different --seed")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**63:
+            raise ParameterError(f"--seed {self.seed!r} must be a whole number from 0 to 2**63 - 1")
+        if not self.vary:
+            raise ConfigError("a sweep needs at least one --vary NAME=±P% (NAME one of "
+                              + ", ".join(VARY_NAMES) + ")")
+        names = [v.name for v in self.vary]
+        for n in names:
+            if names.count(n) > 1:
+                raise ConfigError(f"--vary names {n} more than once; give each parameter one range")
+        for key, val in (("--settling-spec", self.settling_spec), ("--overshoot-spec", self.overshoot_spec)):
+            if val is not None and not (math.isfinite(val) and val > 0):
+                raise ParameterError(f"{key} {val!r} must be a positive number")
+
+    @property
+    def specs(self) -> dict[str, float]:
+        d = self.config.design
+        return {"settling_time": d.settling_time if self.settling_spec is None else self.settling_spec,
+                "overshoot": d.overshoot if self.overshoot_spec is None else self.overshoot_spec}
+
+    def metadata(self) -> dict[str, Any]:
+        """Plain data of everything the table's rows depend on (the sidecar's content)."""
+        cfg = self.config.to_dict()
+        return {
+            "format": TABLE_FORMAT, "columns": list(columns(self)),
+            "config": cfg, "config_hash": hashlib.sha256(json.dumps(cfg, sort_keys=True).encode())
+            .hexdigest()[:16],
+            "vary": [v.plain() for v in self.vary], "samples": self.samples, "seed": self.seed,
+            "scenario": asdict(self.scenario), "specs": self.specs,
+        }
+
+
+def columns(spec: SweepSpec) -> tuple[str, ...]:
+    """The table's header: ``sample``, the varied names, the metric keys, ``meets_specs``, ``error``."""
+    return ("sample", *(v.name for v in spec.vary), *METRIC_KEYS, "meets_specs", "error")
+
+
+def draw(spec: SweepSpec) -> np.ndarray:
+    """The ``(samples, len(vary))`` parameter values, uniform in each range."""
+    u = np.random.default_rng(spec.seed).random((spec.samples, len(spec.vary)))
+    lo = np.array([v.lo for v in spec.vary])
+    hi = np.array([v.hi for v in spec.vary])
+    return lo + (hi - lo) * u

@@ -1,0 +1,79 @@
+"""What one task runs: the nominal generated controller on a chunk of perturbed true plants.
+
+A task is plain data (the controller's source text, the configuration, the scenario, the
+sample indices and their parameters), so it runs the same in this process, in a process
+pool or on a Dask worker.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+import threading
+import types
+from dataclasses import replace
+from typing import Any
+
+from symdesign.config import Config, config_from_dict
+from symdesign.sim.exact import Scenario, SimulationError, simulate
+from symdesign.sim.metrics import METRIC_KEYS, metrics
+
+__all__ = ["simulate_chunk"]
+
+
+# ----------------------------------------------------------------------- worker side
+
+_CLASSES: dict[str, type] = {}
+_CLASSES_LOCK = threading.Lock()
+
+
+def _controller_class(source: str) -> type:
+    """The ``Controller`` class of a generated module's source, executed once per process."""
+    key = hashlib.sha256(source.encode()).hexdigest()[:16]
+    with _CLASSES_LOCK:
+        if key not in _CLASSES:
+            name = f"symdesign_sweep_controller_{key}"
+            module = types.ModuleType(name)
+            sys.modules[name] = module
+            exec(compile(source, f"<generated controller {key}>", "exec"), module.__dict__)
+            _CLASSES[key] = module.Controller
+        return _CLASSES[key]
+
+
+def _meets(m: dict[str, Any], specs: dict[str, float]) -> bool:
+    ts, po = m["settling_time"], m["overshoot"]
+    if ts is None or not ts <= specs["settling_time"]:
+        return False
+    return po is None or po <= specs["overshoot"]
+
+
+def simulate_chunk(task: dict[str, Any]) -> list[tuple]:
+    """Simulate the samples of one task; the rows of the table, in the task's order.
+
+    ``task`` is plain data: ``source`` (the generated controller), ``config`` (nominal,
+    as :meth:`Config.to_dict`), ``scenario``, ``names``, ``indices``, ``values``
+    (one list of parameter values per index) and ``specs``.
+    """
+    cfg = config_from_dict(task["config"])
+    scenario = Scenario(**task["scenario"])
+    ctl = _controller_class(task["source"])()
+    rows = []
+    for i, vals in zip(task["indices"], task["values"]):
+        plant = replace(cfg.plant, **dict(zip(task["names"], vals)))
+        try:
+            m = metrics(simulate(replace(cfg, plant=plant), ctl, scenario),
+                        reference_kind=cfg.reference.kind)
+            err = ""
+        except SimulationError as exc:
+            m, err = dict.fromkeys(METRIC_KEYS), str(exc)
+        meets = 0 if err else int(_meets(m, task["specs"]))
+        rows.append((int(i), *(float(v) for v in vals), *(m[k] for k in METRIC_KEYS), meets, err))
+    return rows
+
+
+def _controller_source(cfg: Config) -> str:
+    from symdesign.codegen.render import render_files
+    from symdesign.codegen.spec import controller_spec
+    from symdesign.designs.evaluate import design
+    return render_files(controller_spec(design(cfg), name="controller"),
+                        languages=("python",))["controller.py"]
