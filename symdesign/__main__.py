@@ -1,5 +1,5 @@
 import sys
 
-from symdesign.cli import main
+from symdesign.cli.app import main
 
 sys.exit(main())

@@ -347,10 +347,10 @@ GRAPH = build_graph(PACKAGE_ROOTS)
 def test_the_graph_holds_every_module_of_both_folders():
     assert len(GRAPH.files) == (len(list((ROOT / "symdesign").rglob("*.py")))
                                 + len(list((ROOT / "codegen").rglob("*.py"))))
-    assert {"symdesign.codegen.render", "symdesign.cli.commands",
+    assert {"symdesign.codegen.render", "symdesign.cli.report",
             "symdesign.symbolic.plants.lugre"} <= set(GRAPH.files)
-    # A function-level import (symdesign/cli/commands.py imports its commands lazily).
-    assert "symdesign.studies.report" in GRAPH.edges["symdesign.cli.commands"]
+    # A function-level import (each command imports what it runs when it runs).
+    assert "symdesign.studies.report" in GRAPH.edges["symdesign.cli.report"]
 
 
 def test_there_are_no_import_cycles():

@@ -1,0 +1,123 @@
+"""``design``, ``derive`` and ``check``: the evaluated design, its closed forms, and the
+symbolic design against the numeric twin."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from symdesign.cli.common import (
+    EXIT_CHECK_FAILED,
+    EXIT_OK,
+    add_config_args,
+    load_config,
+)
+from symdesign.cli.format import fmt_poly
+from symdesign.errors import SymdesignError
+from symdesign.jsonsafe import json_safe
+
+__all__ = ["add_parsers", "COMMANDS"]
+
+
+def add_parsers(sub) -> None:
+    """The ``design``, ``derive`` and ``check`` subcommands."""
+    d = sub.add_parser("design", help="evaluate a design")
+    add_config_args(d)
+    d.add_argument("--json", action="store_true", help="print JSON")
+    r = sub.add_parser("derive", help="print the closed forms")
+    add_config_args(r)
+    fmt = r.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="print JSON (sympify-able strings)")
+    fmt.add_argument("--latex", action="store_true", help="print LaTeX")
+    c = sub.add_parser("check", help="compare the symbolic design with the numeric twin")
+    add_config_args(c)
+    c.add_argument("--tol", type=float, default=1e-9, help="relative tolerance (default 1e-9)")
+    c.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _cmd_design(args) -> int:
+    from symdesign.designs.evaluate import design
+    cfg = load_config(args.config, args.overrides)
+    d = design(cfg)
+    if args.json:
+        print(json.dumps(json_safe(d.to_dict()), indent=2, sort_keys=True))
+        return EXIT_OK
+    out = d.to_dict()
+    print(f"{out['loop']} loop, design model {out['friction']}, {out['method']}, "
+          f"{out['controller']} (Tf from the {out['deadbeat_model']} model), {out['reference']} reference")
+    zeta = "-" if out["zeta"] is None else f"{out['zeta']:.6g}"
+    print(f"  zeta = {zeta}   wn = {out['wn']:.6g} rad/s   K = {fmt_poly(out['K'])}")
+    gains = f"  Pv = {out['Pv']:.6g}" + ("" if out["Pp"] is None else f"   Pp = {out['Pp']:.6g}")
+    if out["tuning"]:
+        gains += f"   (chose {', '.join(out['tuning']['tuned'])}: {out['tuning']['criterion']})"
+    print(gains)
+    print(f"  Tf(s) = {fmt_poly(out['Tf']['num'])} / {fmt_poly(out['Tf']['den'])}   (descending s)")
+    for key in ("Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
+        print(f"  {key:<3}= {fmt_poly(out[key])}   (ascending q)")
+    a = out["achieved"]
+    print(f"  achieved: Tf settles (2 %) in {a['settling_time']:.4g} s with {a['overshoot']:.3g} % "
+          f"overshoot; pole placement alone {a['placement_settling_time']:.4g} s")
+    print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
+    return EXIT_OK
+
+
+def _cmd_derive(args) -> int:
+    import sympy as sp
+
+    from symdesign.symbolic.derivation import derive
+    from symdesign.symbolic.expfuncs import to_elementary
+    cfg = load_config(args.config, args.overrides)
+    der = derive(cfg.structure())
+    data = der.to_json()
+    data["Pv"] = "Pv"
+    data["Pp"] = "Pp" if cfg.design.loop == "position" else None
+    facts = der.facts
+    data["controllable"] = str(sp.Ne(facts["controllability"]["determinant"], 0, evaluate=False))
+    data["observable"] = str(sp.Ne(facts["observability"]["determinant"], 0, evaluate=False))
+    if args.json:
+        # Not sorted: "definitions" keeps its dependency order (each uses earlier ones).
+        print(json.dumps(data, indent=2))
+        return EXIT_OK
+    if args.latex:
+        for name, expr in der.definitions:
+            print(f"{sp.latex(sp.Symbol(name))} = {sp.latex(expr)}")
+        for key in ("zeta", "wn", "K", "Tf", "Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
+            val = der.quantity(key)
+            if val is None:
+                continue
+            if key == "Tf":
+                s = sp.Symbol("s")
+                num = sum(c * s ** (len(val["num"]) - 1 - i) for i, c in enumerate(val["num"]))
+                den = sum(c * s ** (len(val["den"]) - 1 - i) for i, c in enumerate(val["den"]))
+                print(f"T_f(s) = {sp.latex(num / den)}")
+            elif isinstance(val, list):
+                q = sp.Symbol("q")
+                print(f"{sp.latex(sp.Symbol(key))}(q) = {sp.latex(sum(c * q**i for i, c in enumerate(val)))}")
+            else:
+                print(f"{sp.latex(sp.Symbol(key))} = {sp.latex(val)}")
+        return EXIT_OK
+    print(f"closed forms of {cfg.structure().key()} (free symbols: primary symbols and the definitions)")
+    for name, expr in der.definitions:
+        print(f"  {name} = {to_elementary(expr)}")
+    for key in ("zeta", "wn", "K", "Tf", "Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
+        print(f"  {key} = {data[key]}")
+    return EXIT_OK
+
+
+def _cmd_check(args) -> int:
+    from symdesign.verify.check import compare
+    if not (args.tol > 0 and math.isfinite(args.tol)):
+        raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
+    cfg = load_config(args.config, args.overrides)
+    rep = compare(cfg, tol=args.tol)
+    if args.json:
+        print(json.dumps(json_safe(rep.to_dict()), indent=2, sort_keys=True))
+    else:
+        print(f"{'quantity':<12} {'rel. difference':>16} {'tolerance':>10}")
+        for d in rep.differences:
+            print(f"{d.quantity:<12} {d.difference:>16.3e} {d.tolerance:>10.1e}  {'ok' if d.ok else 'FAIL'}")
+        print(("agree" if rep.ok else "DISAGREE") + f": largest relative difference {rep.worst:.3e}")
+    return EXIT_OK if rep.ok else EXIT_CHECK_FAILED
+
+
+COMMANDS = {"design": _cmd_design, "derive": _cmd_derive, "check": _cmd_check}

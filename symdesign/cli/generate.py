@@ -1,0 +1,52 @@
+"""``generate`` and ``regenerate``: standalone controllers written into a folder."""
+
+from __future__ import annotations
+
+from symdesign.cli.common import (
+    EXIT_OK,
+    add_config_args,
+    load_config,
+)
+
+__all__ = ["add_parsers", "COMMANDS"]
+
+
+def add_parsers(sub) -> None:
+    """The ``generate`` and ``regenerate`` subcommands."""
+    g = sub.add_parser("generate", help="emit a standalone controller (Python and C)")
+    add_config_args(g)
+    g.add_argument("--out", default="generated",
+                   help="output folder, created if missing (default generated)")
+    g.add_argument("--lang", default="python,c", help="languages, comma-separated (default python,c)")
+    g.add_argument("--name", default=None,
+                   help="controller name, a valid identifier (default: the config file's stem)")
+    rg = sub.add_parser("regenerate", help="regenerate everything in generated/ from examples/")
+    rg.add_argument("--out", default="generated", help="output folder (default generated)")
+    rg.add_argument("--plan", default="examples/generated.toml",
+                    help="the list of controllers (default examples/generated.toml)")
+
+
+def _cmd_generate(args) -> int:
+    from pathlib import Path
+
+    from symdesign.codegen.generate import generate, parse_languages
+    langs = parse_languages(args.lang)
+    cfg = load_config(args.config, args.overrides)
+    name = args.name if args.name is not None else Path(args.config).stem
+    for path in generate(cfg, name=name, out_dir=args.out, languages=langs,
+                         source={"config": str(args.config), "set": list(args.overrides)}):
+        print(path)
+    return EXIT_OK
+
+
+def _cmd_regenerate(args) -> int:
+    from symdesign.codegen.generate import regenerate
+    kept = []
+    paths = regenerate(args.out, plan_path=args.plan, on_kept=lambda path, why: kept.append((path, why)))
+    print(f"regenerated {len(paths)} files in {args.out}")
+    for path, why in kept:
+        print(f"kept {path}, which the plan no longer produces: {why}; delete it if it is not wanted")
+    return EXIT_OK
+
+
+COMMANDS = {"generate": _cmd_generate, "regenerate": _cmd_regenerate}
