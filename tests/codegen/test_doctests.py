@@ -13,7 +13,6 @@ import importlib
 import pkgutil
 
 import pytest
-
 import symdesign.codegen
 
 MODULES = sorted(m.name for m in pkgutil.walk_packages(symdesign.codegen.__path__, "symdesign.codegen."))
