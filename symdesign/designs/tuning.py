@@ -23,9 +23,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.signal import lfilter
 
-from symdesign.symbolic.expfuncs import NUMERIC
+from symdesign.symbolic.numeric import NUMERIC
 
 __all__ = ["CRITERION", "BAND", "settling_and_overshoot", "tf_step_metrics",
            "second_order_step_metrics", "choose_gains"]
@@ -68,6 +67,8 @@ def tf_step_metrics(derivation, numbers: dict[str, Any]) -> tuple[np.ndarray, np
     ``numbers`` may hold arrays (for example of ``Pv``); the result has their shape.
     Unstable candidates get ``inf`` settling time.
     """
+    # Imported here: a design whose metrics are never read needs no scipy.
+    from scipy.signal import lfilter
     base = derivation.evaluate(numbers)
     den = [np.asarray(c, dtype=float) for c in base["Tf_den"]]
     shape = np.broadcast(*den).shape

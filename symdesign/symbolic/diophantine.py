@@ -6,6 +6,10 @@ unknown coefficients ``z = (x_0..x_nx, y_0..y_ny)``, with one row per power of `
 The minimal-degree solution (``nx = deg b - 1``, ``ny = deg a - 1``) makes ``M`` the
 square Sylvester matrix, nonsingular exactly when ``a`` and ``b`` are coprime.
 
+SymPy is imported by the functions that build symbolic matrices only, so the numeric
+path of a design (:func:`degree`, :func:`minimal_degrees`, :func:`sylvester_array`)
+runs without it.
+
 Examples
 --------
 >>> import sympy as sp
@@ -21,10 +25,12 @@ from __future__ import annotations
 
 import random
 from collections.abc import Sequence
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from symdesign.errors import DegreeError
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 __all__ = ["degree", "minimal_degrees", "sylvester", "sylvester_array", "solve", "generic_rank"]
 
@@ -49,6 +55,7 @@ def sylvester(a: Sequence, b: Sequence, nx: int, ny: int) -> sp.Matrix:
     ``x_0..x_nx`` then ``y_0..y_ny``.  Entries are whatever ``a`` and ``b`` hold
     (SymPy expressions or numbers).
     """
+    import sympy as sp
     da, db = degree(a), degree(b)
     rows = max(da + nx, db + ny) + 1
     M = sp.zeros(rows, nx + ny + 2)
@@ -75,6 +82,7 @@ def sylvester_array(a: Sequence[float], b: Sequence[float], nx: int, ny: int):
 
 def generic_rank(M: sp.Matrix, seed: int = 0) -> int:
     """Rank of ``M`` for generic values of its symbols (exact, at random rationals)."""
+    import sympy as sp
     rng = random.Random(seed)
     syms = sorted(M.free_symbols, key=lambda x: x.name)
     values = {x: sp.Rational(rng.randint(1, 997), rng.randint(1, 997)) + rng.randint(-5, 5)
@@ -96,6 +104,7 @@ def solve(a: Sequence, b: Sequence, c: Sequence, *, degrees: tuple[int, int] | N
         When the degrees admit no solution for generic coefficients (fewer unknowns
         than equations, or a Sylvester matrix of deficient rank).
     """
+    import sympy as sp
     nx, ny = degrees if degrees is not None else minimal_degrees(a, b)
     if nx < 0 or ny < 0:
         raise DegreeError(f"degrees ({nx}, {ny}) must be non-negative")
