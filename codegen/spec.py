@@ -26,7 +26,7 @@ import re
 from typing import Any
 
 from symdesign.errors import ConfigError
-from symdesign.symbolic.derivation import source_hash
+from symdesign.symbolic.cache import source_hash
 
 __all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec"]
 

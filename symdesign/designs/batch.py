@@ -45,7 +45,7 @@ from symdesign.designs import tuning
 from symdesign.designs.evaluate import COND_LIMIT, _check_coprime
 from symdesign.errors import ConfigError, NotCoprimeError, ParameterError
 from symdesign.symbolic import diophantine
-from symdesign.symbolic.derivation import ARGUMENTS, Derivation, derive
+from symdesign.symbolic.cache import ARGUMENTS, Derivation, derive
 
 __all__ = ["BatchDesign", "batch_design", "BATCH_PARAMETERS"]
 
@@ -427,7 +427,7 @@ def _achieved_block(b: BatchDesign, rows: slice) -> dict[str, np.ndarray]:
 
 def _second_order_rows(a1: np.ndarray, a0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`symdesign.designs.tuning.second_order_step_metrics` of every ``(a1, a0)``."""
-    from symdesign.symbolic.expfuncs import NUMERIC
+    from symdesign.symbolic.numeric import NUMERIC
     m = -a1 / 2.0
     delta = a1 * a1 / 4.0 - a0
     horizon = 10.0 / (-m - np.sqrt(np.maximum(delta, 0.0)))

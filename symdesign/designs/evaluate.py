@@ -32,7 +32,7 @@ from symdesign.config import Config
 from symdesign.designs import tuning
 from symdesign.errors import NotCoprimeError, ParameterError
 from symdesign.symbolic import diophantine
-from symdesign.symbolic.derivation import Derivation, derive
+from symdesign.symbolic.cache import Derivation, derive
 
 __all__ = ["Design", "design", "COND_LIMIT"]
 

@@ -1,4 +1,4 @@
-"""The symbolic derivation of one controller structure, and its cache.
+"""The symbolic derivation of one controller structure (the SymPy pipeline).
 
 :func:`derive` takes a :class:`~symdesign.config.Structure` (loop, design model,
 method, controller, deadbeat model, reference kind, degrees) and returns a
@@ -6,11 +6,13 @@ method, controller, deadbeat model, reference kind, degrees) and returns a
 the primary symbols (:mod:`symdesign.symbolic.symbols`) and a chain of named intermediates,
 plus a numeric evaluator printed from those closed forms.
 
-Derivations are cached in memory and on disk, keyed by the structure and by a hash
-of the derivation's own source code and SymPy's version.  A new parameter set
-therefore never runs SymPy: it evaluates the cached, printed closed forms.  The disk
-cache lives in ``$SYMDESIGN_CACHE_DIR``, else ``$XDG_CACHE_HOME/symdesign``, else
-``~/.cache/symdesign``.
+Derivations are cached in memory and on disk (:mod:`symdesign.symbolic.cache`, which
+holds :func:`derive`, :class:`Derivation`, :func:`source_hash`, :func:`cache_dir` and
+is re-exported here), keyed by the structure and by a hash of the derivation's own
+source code and SymPy's version.  A new parameter set therefore never runs SymPy — it
+never imports this module: it evaluates the cached, printed closed forms.  This module
+is the pipeline a cache miss runs: :func:`payload` derives a structure and prints its
+evaluator.
 
 Examples
 --------
@@ -26,58 +28,30 @@ Examples
 
 from __future__ import annotations
 
-import functools
-import hashlib
-import json
-import os
-import tempfile
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
-import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from symdesign.config import Structure
 from symdesign.symbolic import deadbeat, loops, placement, reference, specs, statespace
+from symdesign.symbolic.cache import (
+    ARGUMENTS,
+    DERIVATIONS_RUN,
+    QUANTITIES,
+    Derivation,
+    _map,
+    cache_dir,
+    clear_memory_cache,
+    derive,
+    source_hash,
+)
 from symdesign.symbolic.definitions import Definitions
 from symdesign.symbolic.discretize import zoh
-from symdesign.symbolic.expfuncs import NUMERIC, SYMPY_FUNCTIONS, to_elementary
-from symdesign.symbolic.symbols import PRIMARY, T, primary_locals
+from symdesign.symbolic.symbols import T
 
-__all__ = ["Derivation", "derive", "cache_dir", "source_hash", "QUANTITIES", "ARGUMENTS"]
-
-#: Keys of the closed-form quantities, as in ``symdesign design --json``.
-QUANTITIES = ("zeta", "wn", "K", "target", "Tf", "Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc")
-#: Argument order of the numeric evaluator.
-ARGUMENTS = tuple(PRIMARY)
-_FORMAT = 1
-
-
-@functools.lru_cache(maxsize=1)
-def source_hash() -> str:
-    """Hash of the symbolic side's source files and SymPy's version (part of the cache key).
-
-    Every file of :mod:`symdesign.symbolic` counts, in sorted order of its path, so a
-    change anywhere in the derivation invalidates the cache.
-    """
-    h = hashlib.sha256(sp.__version__.encode())
-    here = Path(__file__).parent
-    for path in sorted(here.rglob("*.py")):
-        h.update(path.relative_to(here).as_posix().encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def cache_dir() -> Path:
-    """The on-disk cache folder (see the module docstring)."""
-    if os.environ.get("SYMDESIGN_CACHE_DIR"):
-        return Path(os.environ["SYMDESIGN_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "symdesign"
-
+__all__ = ["Derivation", "derive", "cache_dir", "source_hash", "QUANTITIES", "ARGUMENTS", "payload",
+           "clear_memory_cache", "DERIVATIONS_RUN"]
 
 # ----------------------------------------------------------------------------- derivation
 
@@ -134,19 +108,6 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
     return defs, quantities, facts
 
 
-def _map(obj: Any, fn: Callable[[sp.Basic], Any]) -> Any:
-    """Apply ``fn`` to every expression inside nested lists/dicts (``None`` kept)."""
-    if obj is None:
-        return None
-    if isinstance(obj, dict):
-        return {k: _map(v, fn) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_map(v, fn) for v in obj]
-    if isinstance(obj, sp.MatrixBase):
-        return [[fn(sp.sympify(e)) for e in obj.row(i)] for i in range(obj.rows)]
-    return fn(sp.sympify(obj))
-
-
 # ------------------------------------------------------------------------ numeric evaluator
 
 class _Printer(NumPyPrinter):
@@ -192,129 +153,6 @@ def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict
     return "\n".join(lines) + "\n"
 
 
-def _compile(source: str) -> dict[str, Callable]:
-    namespace: dict[str, Any] = {"numpy": np, **NUMERIC}
-    exec(compile(source, "<symdesign evaluator>", "exec"), namespace)
-    return {"loop": namespace["loop"], "outer": namespace["outer"]}
-
-
-# ------------------------------------------------------------------------------ the object
-
-@dataclass
-class Derivation:
-    """The closed forms of one structure, and their numeric evaluator.
-
-    Build it with :func:`derive`.  Expressions are parsed lazily from the cache, so a
-    derivation that is only evaluated never touches SymPy.
-    """
-
-    structure: Structure
-    _stored: dict[str, Any]
-    _parsed: dict[str, Any] | None = None
-    _functions: dict[str, Callable] | None = None
-
-    # -- closed forms
-    def _exprs(self) -> dict[str, Any]:
-        if self._parsed is None:
-            loc = {**primary_locals(), **SYMPY_FUNCTIONS}
-            parse = lambda t: sp.sympify(t, locals=loc)  # noqa: E731
-            self._parsed = {
-                "definitions": [(name, parse(t)) for name, t in self._stored["definitions"]],
-                "quantities": _map_text(self._stored["quantities"], parse),
-                "facts": _map_text(self._stored["facts"], parse),
-            }
-        return self._parsed
-
-    @property
-    def definitions(self) -> list[tuple[str, sp.Expr]]:
-        """``(name, expression)`` of the intermediates, in dependency order."""
-        return self._exprs()["definitions"]
-
-    def quantity(self, key: str) -> Any:
-        """The closed form of ``key`` (one of :data:`QUANTITIES`), possibly in intermediates."""
-        return self._exprs()["quantities"][key]
-
-    @property
-    def facts(self) -> dict[str, Any]:
-        """Linear model ``A, B, C, D`` and the controllability/observability matrices."""
-        return self._exprs()["facts"]
-
-    def expanded(self, key: str) -> Any:
-        """``key``'s closed form in the primary symbols only (intermediates substituted)."""
-        subs: dict[sp.Symbol, sp.Expr] = {}
-        for name, expr in self.definitions:
-            subs[sp.Symbol(name, real=True)] = expr.xreplace(subs)
-        return _map(self.quantity(key), lambda e: e.xreplace(subs))
-
-    # -- numbers
-    def _fns(self) -> dict[str, Callable]:
-        if self._functions is None:
-            self._functions = _compile(self._stored["evaluator"])
-        return self._functions
-
-    def evaluate(self, numbers: dict[str, Any], *, round_digits: int | None = None) -> dict[str, Any]:
-        """Evaluate the closed forms at ``numbers`` (primary symbol name -> value or array).
-
-        Missing gains (``Pv``, ``Pp``) are NaN.  With ``round_digits`` the reference's
-        coefficients are rounded to that many significant digits before the
-        Diophantine solution (the thesis's rounding).
-        """
-        args = [numbers.get(name, np.nan) for name in ARGUMENTS]
-        rnd = None
-        if round_digits is not None:
-            rnd = functools.partial(_round_array, digits=round_digits)
-        with np.errstate(all="ignore"):
-            out = self._fns()["loop"](*args, round_reference=rnd)
-        return out
-
-    def evaluate_outer(self, Np: list, Dp: list, Dr: list) -> dict[str, Any] | None:
-        """``N1, Q1, N2, Dc`` from the coefficients of ``Np``, ``Dp``, ``Dr`` (None if not deadbeat)."""
-        with np.errstate(all="ignore"):
-            return self._fns()["outer"](Np, Dp, Dr)
-
-    @property
-    def evaluator_source(self) -> str:
-        """The printed numeric evaluator (what a new parameter set runs)."""
-        return self._stored["evaluator"]
-
-    def to_json(self, *, elementary: bool = True) -> dict[str, Any]:
-        """Closed forms as strings that :func:`sympy.sympify` parses back.
-
-        With ``elementary`` the entire functions of :mod:`symdesign.symbolic.expfuncs` are
-        written in elementary functions, so no symdesign import is needed to parse.
-        """
-        conv = (lambda e: str(to_elementary(e))) if elementary else str
-        out: dict[str, Any] = {"structure": asdict(self.structure),
-                               "definitions": {n: conv(e) for n, e in self.definitions}}
-        for key in QUANTITIES:
-            out[key] = _map(self.quantity(key), conv)
-        out["Tf"] = _map(self.quantity("Tf"), conv)
-        facts = self.facts
-        out["controllability"] = _map(facts["controllability"], conv)
-        out["observability"] = _map(facts["observability"], conv)
-        out["A"], out["B"] = _map(facts["A"], conv), _map(facts["B"], conv)
-        out["C"], out["D"] = _map(facts["C"], conv), _map(facts["D"], conv)
-        return out
-
-
-def _map_text(obj: Any, parse: Callable[[str], Any]) -> Any:
-    if obj is None:
-        return None
-    if isinstance(obj, dict):
-        return {k: _map_text(v, parse) for k, v in obj.items()}
-    if isinstance(obj, list):
-        if obj and isinstance(obj[0], list):
-            return sp.Matrix([[parse(t) for t in row] for row in obj])
-        return [parse(t) for t in obj]
-    return parse(obj)
-
-
-def _round_array(x: Any, digits: int) -> Any:
-    arr = np.asarray(x, dtype=float)
-    flat = [float(f"{v:.{digits}g}") for v in arr.ravel()]
-    return np.array(flat).reshape(arr.shape) if arr.shape else flat[0]
-
-
 def _store(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any]) -> dict[str, Any]:
     facts_plain = {
         k: (_map(v, sp.srepr) if not isinstance(v, dict) else
@@ -329,51 +167,18 @@ def _store(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any])
     }
 
 
-_MEMORY: dict[str, Derivation] = {}
-#: How many SymPy derivations ran in this process (tests and benchmarks read it).
-DERIVATIONS_RUN = {"count": 0}
+def payload(structure: Structure) -> dict[str, Any]:
+    """Run the SymPy derivation of ``structure``: what a cache entry stores.
 
+    ``definitions`` (``[name, srepr]`` in dependency order), ``quantities`` and ``facts``
+    (closed forms as :func:`sympy.srepr` text) and ``evaluator`` (the printed numeric
+    evaluator).  :func:`derive` calls it on a miss and counts it in
+    :data:`DERIVATIONS_RUN`.
 
-def derive(structure: Structure, *, use_disk: bool = True) -> Derivation:
-    """The derivation of ``structure``, from memory, from disk, or computed and stored."""
-    key = f"{structure.key()}-{source_hash()}"
-    if key in _MEMORY:
-        return _MEMORY[key]
-    path = cache_dir() / f"{key}.json"
-    stored = None
-    if use_disk and path.is_file():
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            if data.get("format") == _FORMAT and data.get("key") == key:
-                stored = data["payload"]
-        except (OSError, ValueError, KeyError):
-            stored = None
-    if stored is None:
-        DERIVATIONS_RUN["count"] += 1
-        defs, quantities, facts = _derive_exprs(structure)
-        stored = _store(defs, quantities, facts)
-        if use_disk:
-            _write_atomic(path, json.dumps({"format": _FORMAT, "key": key, "sympy": sp.__version__,
-                                            "structure": asdict(structure), "payload": stored},
-                                           sort_keys=True, indent=1))
-    d = Derivation(structure=structure, _stored=stored)
-    _MEMORY[key] = d
-    return d
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and rename; failures are ignored
-    (the cache is an optimisation, never a requirement)."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except OSError:
-        pass
-
-
-def clear_memory_cache() -> None:
-    """Forget in-memory derivations (the disk cache stays)."""
-    _MEMORY.clear()
+    Examples
+    --------
+    >>> p = payload(Structure("velocity", "omit", "settling", "deadbeat", "design", "step"))
+    >>> sorted(p), p["evaluator"].splitlines()[0][:9]
+    (['definitions', 'evaluator', 'facts', 'quantities'], 'def loop(')
+    """
+    return _store(*_derive_exprs(structure))
