@@ -17,7 +17,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy as sp
+# SymPy loads on first use: rendering from cached terms (terms_cache.py) needs none.
+from symdesign.codegen.lazy import sympy as sp
 
 __all__ = ["constants", "outer_terms", "inner_terms", "number", "compensation_terms",
            "compensation_constants", "compensation_fields"]

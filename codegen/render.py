@@ -28,14 +28,9 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
-from symdesign.codegen.printing import (
-    compensation_fields,
-    compensation_terms,
-    constants,
-    inner_terms,
-    outer_terms,
-)
+from symdesign.codegen.printing import compensation_fields, constants
 from symdesign.codegen.spec import spec_hash
+from symdesign.codegen.terms_cache import printed_terms
 
 from symdesign.errors import ConfigError
 
@@ -87,6 +82,8 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
 
     config_lines = json.dumps(spec["config"], sort_keys=True, indent=2).splitlines()
     none = "None"
+    # The law's printed terms, from the cache (SymPy prints them on a miss only).
+    terms = printed_terms(spec, lang)
     return {
         "spec": spec,
         "name": spec["name"],
@@ -100,8 +97,8 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         "c_max_doc": "unlimited" if spec["c_max"] is None else repr(float(spec["c_max"])),
         "constants": constants(spec),
         "state": _state_fields(spec),
-        "outer": outer_terms(spec, lang),
-        "inner": inner_terms(spec, lang),
+        "outer": terms["outer"],
+        "inner": terms["inner"],
         "outer_shift_py": _shifts(spec, py_shift),
         "outer_shift_c": _shifts(spec, c_shift),
         # Pole placement keeps no outer history (only w and the compensation's states).
@@ -134,7 +131,7 @@ def _compensation_context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         parts.append(f"u* += d_hat = p - obs_gain v, p += obs_beta (u - Fv v - d_hat) "
                      f"(disturbance observer of J v' = u - Fv v - d, bandwidth "
                      f"{comp['observer_bandwidth']!r} rad/s)")
-    return {"comp": compensation_terms(spec, lang), "comp_doc": "; ".join(parts),
+    return {"comp": printed_terms(spec, lang)["comp"], "comp_doc": "; ".join(parts),
             "needs_math": comp["feedforward"] != "none" and comp["shape"] == "tanh"}
 
 

@@ -1,0 +1,35 @@
+"""Modules imported on first use: ``from symdesign.codegen.lazy import sympy as sp``.
+
+:mod:`~symdesign.codegen.printing` prints the control law with SymPy, but a
+regeneration whose printed terms are cached (:mod:`~symdesign.codegen.terms_cache`)
+needs none of it; importing SymPy through this stand-in defers its cost (most of a
+second) to the first attribute actually used.  Nothing is put into ``sys.modules``
+until then.
+
+Examples
+--------
+>>> math = LazyModule("math")
+>>> math.sqrt(4.0), "sqrt" in vars(math)      # loaded on first use, then kept
+(2.0, True)
+"""
+
+from __future__ import annotations
+
+import importlib
+import types
+from typing import Any
+
+__all__ = ["LazyModule", "sympy"]
+
+
+class LazyModule(types.ModuleType):
+    """A stand-in for the module ``name`` that imports it when an attribute is first read."""
+
+    def __getattr__(self, attr: str) -> Any:
+        value = getattr(importlib.import_module(self.__name__), attr)
+        setattr(self, attr, value)
+        return value
+
+
+#: SymPy, imported on first use.
+sympy = LazyModule("sympy")
