@@ -40,7 +40,6 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from symdesign.config import load_config
 from symdesign.errors import SymdesignError
 from symdesign.jsonsafe import json_safe
 
@@ -58,6 +57,13 @@ class _Parser(argparse.ArgumentParser):
 
 class _UsageError(Exception):
     pass
+
+
+def load_config(path: str, overrides: Sequence[str] = ()):
+    """:func:`symdesign.config.load_config`, imported when a command runs: every import is
+    inside the command that needs it, so ``--help`` loads argparse and little else."""
+    from symdesign.config import load_config as load
+    return load(path, overrides)
 
 
 def build_parser() -> argparse.ArgumentParser:
