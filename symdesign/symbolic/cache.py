@@ -37,9 +37,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import logging
 import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from importlib import metadata
@@ -64,9 +62,6 @@ QUANTITIES = ("zeta", "wn", "K", "target", "Tf", "Np", "Dp", "Nr", "Dr", "N1", "
 ARGUMENTS = ("J", "Fc", "Fv", "lam", "T", "Ts", "PO", "Pv", "Pp", "A", "omega", "sigma0", "sigma1")
 #: Format version of a cache entry (the envelope ``format, key, digest, payload``).
 FORMAT = 2
-
-_log = logging.getLogger(__name__)
-
 
 @functools.lru_cache(maxsize=1)
 def sympy_version() -> str:
@@ -136,7 +131,8 @@ def entry_digest(payload: Any, source: str) -> str:
 
 def _warn(path: Path, what: str) -> None:
     """One line on the ``symdesign.symbolic.cache`` logger (stderr when logging is not configured)."""
-    _log.warning("symdesign: warning: cache entry %s %s", path, " ".join(what.split()))
+    import logging  # rarely needed: not at start-up
+    logging.getLogger(__name__).warning("symdesign: warning: cache entry %s %s", path, " ".join(what.split()))
 
 
 def read_entry(path: Path, *, key: str, source: str,
@@ -219,6 +215,7 @@ def write_entry(path: Path, *, key: str, source: str, payload: dict[str, Any], *
     if path.exists() and not path.is_file():
         _warn(path, "is not a file (a folder?); continuing without the disk cache")
         return False
+    import tempfile
     tmp: str | None = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
