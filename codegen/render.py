@@ -30,6 +30,7 @@ from typing import Any
 import jinja2
 from symdesign.codegen.printing import compensation_fields, constants
 from symdesign.codegen.spec import spec_hash
+from symdesign.codegen.template_cache import CompiledTemplates
 from symdesign.codegen.terms_cache import printed_terms
 
 from symdesign.errors import ConfigError
@@ -47,8 +48,10 @@ LANGUAGES: dict[str, tuple[tuple[str, str], ...]] = {
 
 @functools.lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    """The one Jinja environment: strict, trimmed, trailing newline kept."""
+    """The one Jinja environment: strict, trimmed, trailing newline kept; the templates'
+    compiled code is cached on disk (:mod:`~symdesign.codegen.template_cache`)."""
     return jinja2.Environment(
+        bytecode_cache=CompiledTemplates(),
         loader=jinja2.FileSystemLoader(str(BACKENDS)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,

@@ -149,3 +149,35 @@ def test_a_folder_in_place_of_a_terms_entry_leaves_no_temporary_files(cache_fold
             assert tc.printed_terms(spec, "c") == good
     assert len(caplog.records) == 3
     assert not list(cache_folder.glob("*.tmp")) and not list(cache_folder.glob(".*"))
+
+
+def test_compiled_templates_are_cached_and_a_bad_entry_is_recompiled(cache_folder, caplog):
+    """Jinja's compiled template code (template_cache.py): same bytes from the cache, and a
+    bad entry is discarded with one warning and recompiled."""
+    import jinja2
+    from symdesign.codegen.template_cache import CompiledTemplates
+
+    def fresh_render(spec):
+        env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(render.BACKENDS)),
+                                 undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
+                                 keep_trailing_newline=True, autoescape=False,
+                                 bytecode_cache=CompiledTemplates())
+        return {t: env.get_template(t).render(**render._context(spec, t.split("/")[0]))
+                for lang in render.LANGUAGES.values() for t, _ in lang}
+
+    spec = controller_spec(design(load_config(PLAN.parent / "velocity_settling.toml")), name="v")
+    first = fresh_render(spec)
+    entries = sorted(cache_folder.glob("jinja-*.json"))
+    assert len(entries) == 3
+    texts = {p: p.read_text(encoding="utf-8") for p in entries}
+    stamps = {p: p.stat().st_mtime_ns for p in entries}
+    assert fresh_render(spec) == first
+    assert {p: p.stat().st_mtime_ns for p in entries} == stamps             # read, not rewritten
+    for bad in ("null", "{}", json.dumps(dict(json.loads(texts[entries[0]]),
+                                              payload={"checksum": "x", "code": "AAAA"}))):
+        entries[0].write_text(bad, encoding="utf-8")
+        caplog.clear()
+        with caplog.at_level(logging.WARNING, logger="symdesign.symbolic.cache"):
+            assert fresh_render(spec) == first
+        assert len(caplog.records) == 1 and str(entries[0]) in caplog.records[0].getMessage()
+        assert entries[0].read_text(encoding="utf-8") == texts[entries[0]]      # recompiled whole
