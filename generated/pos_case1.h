@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: ab9b78204f977d75de59b284acec19b28b9885674d06575f0cb39ae6caa11cea.
+ * Derivation hash: 579fd8c34160120f; spec hash: 1128e16a7d661d94fd26addc6328bbd4573756fe1841d751f0f8abc7ab459201.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 04bad06e6b6175b516bb235042038d4b23549105cfccd540cedcb7ec2e336589.
+ * Derivation hash: 579fd8c34160120f; spec hash: 1988b27788f5ba14b077dfac2055eb25cc5a133253d07674fd2e1b6f87d6fc14.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

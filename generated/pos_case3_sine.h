@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: fafae94508cdca423addb978d0d78bf017574e382096842dee1390fc9584b65c.
+ * Derivation hash: 579fd8c34160120f; spec hash: 92a095f9781e25f357650f73af842e870307c8ccf8bd3497dedae25cc5955879.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

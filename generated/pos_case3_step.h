@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 6457ef63ab42c6279d2fb85b79e64fc90ec10f16f205ddf4e20d291e7135f5ad.
+ * Derivation hash: 579fd8c34160120f; spec hash: f182b0ccf38b0a0bcfdc5640edac9c3c001fdd1f20c902a7db6ec87d6d3d2346.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: cc85973d4d45be6fc0719bfeb3cb49dd33889cccbc319df28c7f35d824312c8c.
+ * Derivation hash: 579fd8c34160120f; spec hash: 52cfec228f8bb39c8890f556cda339ce0fce379a44b25ed98eff62d6a6f2e0a5.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 43940e31a9ac255d; spec hash: cc85973d4d45be6fc0719bfeb3cb49dd33889cccbc319df28c7f35d824312c8c.
+Derivation hash: 579fd8c34160120f; spec hash: 52cfec228f8bb39c8890f556cda339ce0fce379a44b25ed98eff62d6a6f2e0a5.
 
 Design parameters::
 

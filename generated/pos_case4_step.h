@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 71fb9d18c1021cfd070cdefbf5f59c16c2909adfe7c23aedfefeefccd151462f.
+ * Derivation hash: 579fd8c34160120f; spec hash: b3b1f2387ee006d4f8fb8388b29ed72c47320261f1dbfdc3ddb51adc4d3a24e9.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

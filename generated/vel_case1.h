@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 5df73307dcaa635165796eadea7f576ae34546a04a86f90ab95ebc41c2f0171f.
+ * Derivation hash: 579fd8c34160120f; spec hash: 5c023be94f0c834fe8146e24ea3ae33a80f6396bd85e61487d78806938d0c2cd.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 0cd2238d741c3ffb79108bb4c01d001f0f3066f8d0a074b9d9dd7d4fe190aa2f.
+ * Derivation hash: 579fd8c34160120f; spec hash: b36f986a79586cd1f34f6cea6dd26f3d4a22304078c2981f41a439a07290b73b.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: a06fc3340f0afe1fe4ef555c8fafd21a51cddbbd9e0969343aa81065686222ab.
+ * Derivation hash: 579fd8c34160120f; spec hash: 1699bb5da51b1d4b9208c46d16baf21c3940b7265077a16fee37544092084fac.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

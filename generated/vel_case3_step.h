@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 82679b93dcc7e2a0d5ed172491e8ddad492548ab9bbd22fe5b929b1b1679fe21.
+ * Derivation hash: 579fd8c34160120f; spec hash: b7172ef4266bcef03788fe04555fef9f3617a89d42d937459e210a21ef1e7348.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: 678cd0af013c38d70f19bd2bde3bad71bb033da3fb8522c8272bb48451c0a8a1.
+ * Derivation hash: 579fd8c34160120f; spec hash: 7b5fefdf2254ff7a64f27a6152052eb646c7c5e0e13a68e29b1b2b2a3e501517.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 43940e31a9ac255d; spec hash: b04967242c9f568046f62a86c85f3be60560cc7f6667533f949b5019a4a682d5.
+ * Derivation hash: 579fd8c34160120f; spec hash: e53d743ad1ddcaa7fe4c787f21855cfa0be7b379e72e3279ba7d7cd93d66f5d8.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
