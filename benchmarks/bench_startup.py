@@ -124,11 +124,12 @@ def main(argv: list[str] | None = None) -> int:
     gen, np_j = med["symdesign generate (warm cache)"], med["python -c 'import numpy, jinja2'"]
     hlp, bare = med["symdesign --help"], med["python -c pass"]
     help_target = 1.5 * bare + 0.1
-    print(f"generate / import numpy, jinja2      = {gen / np_j:5.2f}   (target <= 2)")
-    print(f"--help / (1.5 x python -c pass + 0.1 s) = {hlp / help_target:5.2f}   "
-          f"(target <= 1; {_fmt(hlp).strip()} vs {_fmt(help_target).strip()})")
-    imp = med["python -c 'import symdesign'"]
-    print(f"import symdesign / python -c pass     = {imp / bare:5.2f}")
+    rows = [("warm generate / import numpy, jinja2", gen / np_j, "(target <= 2)"),
+            ("--help / (1.5 x python -c pass + 0.1 s)", hlp / help_target,
+             f"(target <= 1: {_fmt(hlp).strip()} vs {_fmt(help_target).strip()})"),
+            ("import symdesign / python -c pass", med["python -c 'import symdesign'"] / bare, "")]
+    for label, ratio, note in rows:
+        print(f"{label:<{len(rows[1][0])}}  {ratio:5.2f}  {note}".rstrip())
     print(f"cold generate (one SymPy derivation, warms the cache): {cold:.2f} s")
     print(f"heavy modules the warm generate loaded: {', '.join(heavy) if heavy else 'none'} "
           f"(checked: {', '.join(HEAVY)})")
