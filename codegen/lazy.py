@@ -23,9 +23,15 @@ __all__ = ["LazyModule", "sympy"]
 
 
 class LazyModule(types.ModuleType):
-    """A stand-in for the module ``name`` that imports it when an attribute is first read."""
+    """A stand-in for the module ``name`` that imports it when an attribute is first read.
+
+    Dunder names are not forwarded, so introspection (``hasattr(m, "__wrapped__")``, as
+    doctest's finder does) does not import the module.
+    """
 
     def __getattr__(self, attr: str) -> Any:
+        if attr.startswith("__") and attr.endswith("__"):
+            raise AttributeError(f"{self.__name__!r} (not imported yet) has no attribute {attr!r} here")
         value = getattr(importlib.import_module(self.__name__), attr)
         setattr(self, attr, value)
         return value

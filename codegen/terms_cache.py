@@ -110,6 +110,13 @@ def printed_terms(spec: dict[str, Any], lang: str, *, use_disk: bool = True) -> 
     :func:`~symdesign.codegen.printing.inner_terms` and (with compensation)
     :func:`~symdesign.codegen.printing.compensation_terms` — from memory, from the
     disk cache, or printed by SymPy and stored.
+
+    Examples
+    --------
+    >>> spec = {"name": "p", "N1": [2.0], "N2": [1.0], "Dc": [1.0], "loop": "position",
+    ...         "K": [0.3, 40.0], "Pv": 50.0, "Pp": 1500.0, "Ti": 0.0005}
+    >>> printed_terms(spec, "c")["inner"]["rv"]
+    'p_Pp*(c - q)'
     """
     if lang not in ("python", "c"):
         raise ValueError(f"language {lang!r} is not 'python' or 'c'")

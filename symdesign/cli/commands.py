@@ -61,7 +61,13 @@ class _UsageError(Exception):
 
 def load_config(path: str, overrides: Sequence[str] = ()):
     """:func:`symdesign.config.load_config`, imported when a command runs: every import is
-    inside the command that needs it, so ``--help`` loads argparse and little else."""
+    inside the command that needs it, so ``--help`` loads argparse and little else.
+
+    Examples
+    --------
+    >>> load_config("examples/velocity_settling.toml", ["plant.J=0.003"]).plant.J
+    0.003
+    """
     from symdesign.config import load_config as load
     return load(path, overrides)
 
