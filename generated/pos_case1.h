@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 1128e16a7d661d94fd26addc6328bbd4573756fe1841d751f0f8abc7ab459201.
+ * Derivation hash: dfd46488c019bdfe; spec hash: 90a2a2512a4cd3a52fab0f5a7fe7bc70e5da05d9f371678ca3c1ffec841a7ee2.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: 1128e16a7d661d94fd26addc6328bbd4573756fe1841d751f0f8abc7ab459201.
+Derivation hash: dfd46488c019bdfe; spec hash: 90a2a2512a4cd3a52fab0f5a7fe7bc70e5da05d9f371678ca3c1ffec841a7ee2.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 1988b27788f5ba14b077dfac2055eb25cc5a133253d07674fd2e1b6f87d6fc14.
+ * Derivation hash: dfd46488c019bdfe; spec hash: 1749ffaa3d688e6bba1de7b1e5ebf4a8e324fe121973e87fb369febad24a47a1.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

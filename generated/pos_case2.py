@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: 1988b27788f5ba14b077dfac2055eb25cc5a133253d07674fd2e1b6f87d6fc14.
+Derivation hash: dfd46488c019bdfe; spec hash: 1749ffaa3d688e6bba1de7b1e5ebf4a8e324fe121973e87fb369febad24a47a1.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 92a095f9781e25f357650f73af842e870307c8ccf8bd3497dedae25cc5955879.
+ * Derivation hash: dfd46488c019bdfe; spec hash: d338d0a736bc49367e629ab0748ef5e3d366bbe912a93cdbfe087cb49409820e.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: 92a095f9781e25f357650f73af842e870307c8ccf8bd3497dedae25cc5955879.
+Derivation hash: dfd46488c019bdfe; spec hash: d338d0a736bc49367e629ab0748ef5e3d366bbe912a93cdbfe087cb49409820e.
 
 Design parameters::
 

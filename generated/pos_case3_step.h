@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: f182b0ccf38b0a0bcfdc5640edac9c3c001fdd1f20c902a7db6ec87d6d3d2346.
+ * Derivation hash: dfd46488c019bdfe; spec hash: 3244876a3148d14b92bce5bb94276ec1310d80c9d719d08924cfdf8875a28b07.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: f182b0ccf38b0a0bcfdc5640edac9c3c001fdd1f20c902a7db6ec87d6d3d2346.
+Derivation hash: dfd46488c019bdfe; spec hash: 3244876a3148d14b92bce5bb94276ec1310d80c9d719d08924cfdf8875a28b07.
 
 Design parameters::
 

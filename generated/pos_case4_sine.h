@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 52cfec228f8bb39c8890f556cda339ce0fce379a44b25ed98eff62d6a6f2e0a5.
+ * Derivation hash: dfd46488c019bdfe; spec hash: f60633f77c0cb26f48de6cfd98ec7ea486c2c0a1d701b82a3f103d6dd06212b2.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

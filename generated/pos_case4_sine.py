@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: 52cfec228f8bb39c8890f556cda339ce0fce379a44b25ed98eff62d6a6f2e0a5.
+Derivation hash: dfd46488c019bdfe; spec hash: f60633f77c0cb26f48de6cfd98ec7ea486c2c0a1d701b82a3f103d6dd06212b2.
 
 Design parameters::
 

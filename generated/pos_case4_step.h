@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: b3b1f2387ee006d4f8fb8388b29ed72c47320261f1dbfdc3ddb51adc4d3a24e9.
+ * Derivation hash: dfd46488c019bdfe; spec hash: ef613414fd7cb8a6c2e432abc61c2d7c464912a3e262b1825b2d78a8173d532b.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 5c023be94f0c834fe8146e24ea3ae33a80f6396bd85e61487d78806938d0c2cd.
+ * Derivation hash: dfd46488c019bdfe; spec hash: f296857c241a1ba5bac6157c9cd726d7437b85ff84c2677218a010ccefbf57b6.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: 5c023be94f0c834fe8146e24ea3ae33a80f6396bd85e61487d78806938d0c2cd.
+Derivation hash: dfd46488c019bdfe; spec hash: f296857c241a1ba5bac6157c9cd726d7437b85ff84c2677218a010ccefbf57b6.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: b36f986a79586cd1f34f6cea6dd26f3d4a22304078c2981f41a439a07290b73b.
+ * Derivation hash: dfd46488c019bdfe; spec hash: 9c36d2ab32973b54d59083f1b9213f6f510af3068ebc90437c18f1fafa20e0ad.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: b36f986a79586cd1f34f6cea6dd26f3d4a22304078c2981f41a439a07290b73b.
+Derivation hash: dfd46488c019bdfe; spec hash: 9c36d2ab32973b54d59083f1b9213f6f510af3068ebc90437c18f1fafa20e0ad.
 
 Design parameters::
 

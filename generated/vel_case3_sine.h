@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 1699bb5da51b1d4b9208c46d16baf21c3940b7265077a16fee37544092084fac.
+ * Derivation hash: dfd46488c019bdfe; spec hash: 370fe311de3c92d807886374fc37e4c84a34aa3cab4460eba6f9bc2d2e3aa5ae.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

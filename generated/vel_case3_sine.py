@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: 1699bb5da51b1d4b9208c46d16baf21c3940b7265077a16fee37544092084fac.
+Derivation hash: dfd46488c019bdfe; spec hash: 370fe311de3c92d807886374fc37e4c84a34aa3cab4460eba6f9bc2d2e3aa5ae.
 
 Design parameters::
 

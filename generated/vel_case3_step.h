@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: b7172ef4266bcef03788fe04555fef9f3617a89d42d937459e210a21ef1e7348.
+ * Derivation hash: dfd46488c019bdfe; spec hash: d868e10d947bf39cf98226d3828824b8f268a9fe9f4a7d94c9ae7e19575f8046.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

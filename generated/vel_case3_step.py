@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: b7172ef4266bcef03788fe04555fef9f3617a89d42d937459e210a21ef1e7348.
+Derivation hash: dfd46488c019bdfe; spec hash: d868e10d947bf39cf98226d3828824b8f268a9fe9f4a7d94c9ae7e19575f8046.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: 7b5fefdf2254ff7a64f27a6152052eb646c7c5e0e13a68e29b1b2b2a3e501517.
+ * Derivation hash: dfd46488c019bdfe; spec hash: c1ddbe1f3d66b706712b973a46c1b9136da5b016df5e3d3e48b501e131691871.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 579fd8c34160120f; spec hash: e53d743ad1ddcaa7fe4c787f21855cfa0be7b379e72e3279ba7d7cd93d66f5d8.
+ * Derivation hash: dfd46488c019bdfe; spec hash: b399283f778417d261f3a6d35cc804076e024e1ceaaaf365356ebd75751a98ff.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

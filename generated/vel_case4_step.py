@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 579fd8c34160120f; spec hash: e53d743ad1ddcaa7fe4c787f21855cfa0be7b379e72e3279ba7d7cd93d66f5d8.
+Derivation hash: dfd46488c019bdfe; spec hash: b399283f778417d261f3a6d35cc804076e024e1ceaaaf365356ebd75751a98ff.
 
 Design parameters::
 

@@ -161,14 +161,22 @@ def read_entry(path: Path, *, key: str, source: str,
     except OSError as exc:
         _warn(path, f"cannot be read ({exc.strerror or exc}); ignoring it")
         return None
-    except ValueError:                            # not UTF-8, not JSON, empty
+    except (ValueError, RecursionError):          # not UTF-8, not JSON, empty, absurdly nested
         _warn(path, "is not valid JSON; discarding it and rebuilding")
         return None
-    problem = _check_envelope(data, key, source, check)
+    try:
+        problem = _check_envelope(data, key, source, check)
+    except RecursionError:
+        problem = "is nested too deeply"
     if problem is not None:
         _warn(path, f"{problem}; discarding it and rebuilding")
         return None
     return data["payload"]
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _check_envelope(data: Any, key: str, source: str,
@@ -177,9 +185,9 @@ def _check_envelope(data: Any, key: str, source: str,
         return f"is not a JSON object but {type(data).__name__}"
     fmt = data.get("format")
     if type(fmt) is not int or fmt != FORMAT:
-        return f"has format {fmt!r}, not {FORMAT}"
+        return f"has format {_short(fmt)}, not {FORMAT}"
     if data.get("key") != key:
-        return f"has key {data.get('key')!r}, not {key!r}"
+        return f"has key {_short(data.get('key'))}, not {key!r}"
     payload, digest = data.get("payload"), data.get("digest")
     if not isinstance(payload, dict):
         return "has no payload object"

@@ -87,6 +87,8 @@ def _bad_texts(path: Path) -> dict[str, str]:
         "empty object": "{}",
         "empty file": "",
         "not json": "{not json",
+        "nested too deeply": "[" * 100_000 + "]" * 100_000,
+        "long key": _envelope(path, key="k" * 10_000),
         "empty payload": _envelope(path, payload={}, digest=empty_digest),
         "edited evaluator, old digest": _envelope(path, payload=edited),
         "wrong key": _envelope(path, key="velocity_other-0000000000000000"),
@@ -99,7 +101,8 @@ def _bad_texts(path: Path) -> dict[str, str]:
     }
 
 
-BAD_CASES = ["list", "null", "string", "empty object", "empty file", "not json", "empty payload",
+BAD_CASES = ["list", "null", "string", "empty object", "empty file", "not json", "nested too deeply",
+             "long key", "empty payload",
              "edited evaluator, old digest", "wrong key", "old format", "no digest",
              "digest of other source", "payload with a number"]
 
@@ -124,7 +127,7 @@ def test_a_bad_entry_is_discarded_with_one_warning_and_rebuilt(fresh, case, capl
         d = cache.derive(ST)
     warnings = [r.getMessage() for r in caplog.records if r.name == "symdesign.symbolic.cache"]
     assert len(warnings) == 1, warnings
-    assert str(path) in warnings[0] and "\n" not in warnings[0]
+    assert str(path) in warnings[0] and "\n" not in warnings[0] and len(warnings[0]) < 400
     assert len(calls) == 2 and derivation.DERIVATIONS_RUN["count"] == before + 1
     _assert_good(d, path)                          # rebuilt whole, over the bad file
     assert not hasattr(builtins, EXECUTED), "a bad entry's evaluator ran"
