@@ -134,7 +134,7 @@ def _worker(config: str, overrides: list[str], out: str) -> None:
     t0 = time.perf_counter()
     import symdesign.codegen.generate as cg
     from symdesign import load_config
-    from symdesign.symbolic import derivation
+    from symdesign.symbolic import cache as derivation
     imported = time.perf_counter() - t0
     cfg = load_config(config, overrides)
     before = derivation.DERIVATIONS_RUN["count"]
@@ -374,7 +374,7 @@ def bench_controller(label: str, folder: Path, name: str, cfg, n: int, repeat: i
 def bench_regeneration(repeat: int, cold_repeat: int, env: dict) -> dict:
     import symdesign.codegen.generate as cg
     from symdesign import load_config
-    from symdesign.symbolic import derivation
+    from symdesign.symbolic import cache as derivation
     out: dict[str, dict] = {}
     for loop, config in REGEN:
         path = EXAMPLES / config

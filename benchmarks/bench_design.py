@@ -9,7 +9,7 @@ What is measured (see benchmarks/README.md for the meaning of every row):
 
 1. *cold derive()* -- in a fresh Python process, with ``SYMDESIGN_CACHE_DIR`` pointed at
    a new, empty temporary folder and the in-memory cache cleared, the wall time of
-   ``symdesign.symbolic.derivation.derive(structure)`` (this runs SymPy and writes the disk
+   ``symdesign.symbolic.cache.derive(structure)`` (this runs SymPy and writes the disk
    cache).  The import time of the process is reported separately.
 2. *cached design()* -- in this process, with the derivation in memory: ``design(cfg)``
    for a new parameter set each repetition (``J`` perturbed, explicit ``Pv``/``Pp``
@@ -79,7 +79,7 @@ def _worker(mode: str, config_path: str | None) -> None:
 
     import symdesign  # noqa: F401  (what a user of the API imports)
     from symdesign import config as sconfig
-    from symdesign.symbolic import derivation as sderivation
+    from symdesign.symbolic import cache as sderivation
     sdesign = importlib.import_module("symdesign.designs.evaluate")
     import_time = t() - t0
     loaded = [m for m in ("sympy", "scipy.signal", "control") if m in sys.modules]
@@ -211,7 +211,7 @@ def measure_warm(loop: str, repeat: int, cache: Path) -> dict:
     import importlib
     os.environ["SYMDESIGN_CACHE_DIR"] = str(cache)
     from symdesign.designs import tuning
-    from symdesign.symbolic import derivation as sderivation
+    from symdesign.symbolic import cache as sderivation
     from symdesign.twin import design as twin
     sdesign = importlib.import_module("symdesign.designs.evaluate")
     base, cfgs = perturbed_configs(loop, repeat)

@@ -28,14 +28,10 @@ from typing import Any
 
 import jinja2
 
-from symdesign.codegen.printing import (
-    compensation_fields,
-    compensation_terms,
-    constants,
-    inner_terms,
-    outer_terms,
-)
+from symdesign.codegen.printing import compensation_fields, constants
 from symdesign.codegen.spec import spec_hash
+from symdesign.codegen.template_cache import CompiledTemplates
+from symdesign.codegen.terms_cache import printed_terms
 from symdesign.errors import ConfigError
 from symdesign.fileio import check_folder, write_group, write_text
 
@@ -52,8 +48,10 @@ LANGUAGES: dict[str, tuple[tuple[str, str], ...]] = {
 
 @functools.lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    """The one Jinja environment: strict, trimmed, trailing newline kept."""
+    """The one Jinja environment: strict, trimmed, trailing newline kept; the templates'
+    compiled code is cached on disk (:mod:`~symdesign.codegen.template_cache`)."""
     return jinja2.Environment(
+        bytecode_cache=CompiledTemplates(),
         loader=jinja2.FileSystemLoader(str(BACKENDS)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
@@ -87,6 +85,8 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
 
     config_lines = json.dumps(spec["config"], sort_keys=True, indent=2).splitlines()
     none = "None"
+    # The law's printed terms, from the cache (SymPy prints them on a miss only).
+    terms = printed_terms(spec, lang)
     return {
         "spec": spec,
         "name": spec["name"],
@@ -100,8 +100,8 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         "c_max_doc": "unlimited" if spec["c_max"] is None else repr(float(spec["c_max"])),
         "constants": constants(spec),
         "state": _state_fields(spec),
-        "outer": outer_terms(spec, lang),
-        "inner": inner_terms(spec, lang),
+        "outer": terms["outer"],
+        "inner": terms["inner"],
         "outer_shift_py": _shifts(spec, py_shift),
         "outer_shift_c": _shifts(spec, c_shift),
         # Pole placement keeps no outer history (only w and the compensation's states).
@@ -134,7 +134,7 @@ def _compensation_context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         parts.append(f"u* += d_hat = p - obs_gain v, p += obs_beta (u - Fv v - d_hat) "
                      f"(disturbance observer of J v' = u - Fv v - d, bandwidth "
                      f"{comp['observer_bandwidth']!r} rad/s)")
-    return {"comp": compensation_terms(spec, lang), "comp_doc": "; ".join(parts),
+    return {"comp": printed_terms(spec, lang)["comp"], "comp_doc": "; ".join(parts),
             "needs_math": comp["feedforward"] != "none" and comp["shape"] == "tanh"}
 
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: a25db946f1b801106c9728831d4caa90e0eee2fd96ca38c96cf0f8279628c539.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 08a94577f7c76ba350a4f0f3ecefb6b3b23606812032051a61786b8e302f7727.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: b5efba8e8f6d4dff5195f93341412fb3d48691055b0612dea19e53db6a58b396.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 08c0b627a6c6af8421460c5ee43db2ce4c344183eb4c6df0034599ed611a87fe.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 6c686d318d1ab8f46109f69d1d23842846eff44961064df07466be7f131977f7.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: bc50de0424eb7db15f115e4bf3d5b27bc0389fcdcb353c6cbf8042f7a9fad1cb.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 8c434df9431219de; spec hash: 6c686d318d1ab8f46109f69d1d23842846eff44961064df07466be7f131977f7.
+Derivation hash: 2c72bbe29dbf15b2; spec hash: bc50de0424eb7db15f115e4bf3d5b27bc0389fcdcb353c6cbf8042f7a9fad1cb.
 
 Design parameters::
 

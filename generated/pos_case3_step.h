@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 2a5adb62d3343e3286a383dd2ca8135b25940d6e3a35cab412435adbf071b22b.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 618f07da5ed0e05f086f02ab5e66ad04f344ef97acd6f12b45bb2b4cb7cdf4ed.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

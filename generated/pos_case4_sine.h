@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 2c3d99edb675c4ef11824a43148b3666b56997ea733d9036d2e1098d640da0c8.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 9fbd632ff39d10406f68114b5c5f095e4a695979fce349386162b6044a8c2ef8.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

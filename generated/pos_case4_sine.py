@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 8c434df9431219de; spec hash: 2c3d99edb675c4ef11824a43148b3666b56997ea733d9036d2e1098d640da0c8.
+Derivation hash: 2c72bbe29dbf15b2; spec hash: 9fbd632ff39d10406f68114b5c5f095e4a695979fce349386162b6044a8c2ef8.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 1ef268d661e37380177a9517dfd540afef2918f3e9a6936d99c9e04cf51e2283.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 9a1da9672640f72007e2a26c1961b297157b9575d75635b07013f08f12c6f8c2.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 76e9c35984a445a5963132adb9cc18ceb9c1feeb66bb820f17ee7e6f4eb38046.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 17e89638f277f665ea3fa2b07937fb828293a06ddc305fe2dd95e60be3c71134.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

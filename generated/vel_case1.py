@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 8c434df9431219de; spec hash: 76e9c35984a445a5963132adb9cc18ceb9c1feeb66bb820f17ee7e6f4eb38046.
+Derivation hash: 2c72bbe29dbf15b2; spec hash: 17e89638f277f665ea3fa2b07937fb828293a06ddc305fe2dd95e60be3c71134.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 91fdf75548b2f5120903981c01d44cdb0dff307b4b0fbf6ab65fc97203991224.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: b66aa724ff448935cdb4bc6c1f8e436f457bca5c6064246b04feeba573a5223b.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

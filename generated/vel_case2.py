@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 8c434df9431219de; spec hash: 91fdf75548b2f5120903981c01d44cdb0dff307b4b0fbf6ab65fc97203991224.
+Derivation hash: 2c72bbe29dbf15b2; spec hash: b66aa724ff448935cdb4bc6c1f8e436f457bca5c6064246b04feeba573a5223b.
 
 Design parameters::
 

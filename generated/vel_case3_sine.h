@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: e43c212c94f1e509a1641e5259a4aeadb229fa642da331c90cb20ecee6fb5285.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 8121088cf4f9debb815fa4fd4b1643edfe0d9ca0eb8797d8be3b170df4927607.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

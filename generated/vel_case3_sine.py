@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 8c434df9431219de; spec hash: e43c212c94f1e509a1641e5259a4aeadb229fa642da331c90cb20ecee6fb5285.
+Derivation hash: 2c72bbe29dbf15b2; spec hash: 8121088cf4f9debb815fa4fd4b1643edfe0d9ca0eb8797d8be3b170df4927607.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 4ce8e599bc0cc575ef973aa78c00b9c380c418bd71dc23a3e41265b821d7112b.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: fe24a77e339e93b2284d63c07b41a5af7e93daf29fc57a1c4e8d50f6ac44c27e.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

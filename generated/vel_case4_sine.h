@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: ea5dbb7636410f4aec469583fdb8565e7bca24beed45d634f57d567fe0456a03.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 358831add9579e7968b6e02e3940696bf571fd70e73a832e8ba2da538aa29ede.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

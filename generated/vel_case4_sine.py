@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 8c434df9431219de; spec hash: ea5dbb7636410f4aec469583fdb8565e7bca24beed45d634f57d567fe0456a03.
+Derivation hash: 2c72bbe29dbf15b2; spec hash: 358831add9579e7968b6e02e3940696bf571fd70e73a832e8ba2da538aa29ede.
 
 Design parameters::
 

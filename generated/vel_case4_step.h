@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 8c434df9431219de; spec hash: 82b6c6e32f7c2aabf5ea883d0712ad82d695edfc7881d4b46081306ec70bfc47.
+ * Derivation hash: 2c72bbe29dbf15b2; spec hash: 6107571674193f2d13e55009411cdc4724dfabfd6a6040b6451bef11be33e8d7.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -64,7 +64,7 @@ def _cmd_design(args) -> int:
 def _cmd_derive(args) -> int:
     import sympy as sp
 
-    from symdesign.symbolic.derivation import derive
+    from symdesign.symbolic.cache import derive
     from symdesign.symbolic.expfuncs import to_elementary
     cfg = load_config(args.config, args.overrides)
     der = derive(cfg.structure())

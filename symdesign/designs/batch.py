@@ -2,7 +2,7 @@
 
 :func:`batch_design` evaluates the design of one configuration for ``N`` parameter
 sets at once.  The printed closed forms (:meth:`Derivation.evaluate
-<symdesign.symbolic.derivation.Derivation.evaluate>`) broadcast over numpy arrays, and so do
+<symdesign.symbolic.cache.Derivation.evaluate>`) broadcast over numpy arrays, and so do
 the deadbeat polynomials' closed forms in ``Np_k, Dp_k, Dr_k``; what a single
 :func:`~symdesign.designs.evaluate.design` does per design besides is done here on stacked
 arrays: the coprimality checks (the roots of ``Np``, ``Dp``, ``Dr`` as eigenvalues of
@@ -45,7 +45,7 @@ from symdesign.designs import tuning
 from symdesign.designs.evaluate import COND_LIMIT, _check_coprime
 from symdesign.errors import ConfigError, NotCoprimeError, ParameterError
 from symdesign.symbolic import diophantine
-from symdesign.symbolic.derivation import ARGUMENTS, Derivation, derive
+from symdesign.symbolic.cache import ARGUMENTS, Derivation, derive
 
 __all__ = ["BatchDesign", "batch_design", "BATCH_PARAMETERS"]
 
@@ -304,7 +304,7 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
         ``T``, ``Ts``, ``PO`` as a fraction, ``Pv``, ``Pp``, ``A``, ``omega``) -> number
         or 1-D array; arrays of one common length ``n`` (numbers broadcast).
     derivation
-        The derivation to evaluate (default: :func:`~symdesign.symbolic.derivation.derive` of
+        The derivation to evaluate (default: :func:`~symdesign.symbolic.cache.derive` of
         ``cfg``'s structure, cached).
 
     Raises
@@ -427,7 +427,7 @@ def _achieved_block(b: BatchDesign, rows: slice) -> dict[str, np.ndarray]:
 
 def _second_order_rows(a1: np.ndarray, a0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`symdesign.designs.tuning.second_order_step_metrics` of every ``(a1, a0)``."""
-    from symdesign.symbolic.expfuncs import NUMERIC
+    from symdesign.symbolic.numeric import NUMERIC
     m = -a1 / 2.0
     delta = a1 * a1 / 4.0 - a0
     horizon = 10.0 / (-m - np.sqrt(np.maximum(delta, 0.0)))

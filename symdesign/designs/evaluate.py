@@ -30,7 +30,7 @@ from symdesign.designs.closed_form import (  # noqa: F401  (_check_coprime: batc
     closed_form_design,
 )
 from symdesign.designs.effort import effort_limited
-from symdesign.symbolic.derivation import Derivation
+from symdesign.symbolic.cache import Derivation
 
 __all__ = ["Design", "design", "COND_LIMIT"]
 

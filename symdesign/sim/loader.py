@@ -22,7 +22,7 @@ from types import ModuleType
 from typing import Any
 
 from symdesign.config import Config
-from symdesign.symbolic.derivation import cache_dir
+from symdesign.symbolic.cache import cache_dir
 
 __all__ = ["load_module", "generated_controller"]
 

@@ -104,7 +104,7 @@ def build_report(root: str | Path | None = None, *, scenarios: Iterable[Scenario
 def report_context(specs: list[ScenarioSpec], results: dict[str, dict[int, RunResult]],
                    claims: list[Claim]) -> dict[str, Any]:
     """The plain, JSON-safe content of the report (``report.json``; the template's input)."""
-    from symdesign.symbolic.derivation import source_hash
+    from symdesign.symbolic.cache import source_hash
 
     scenarios = []
     for spec in specs:

@@ -13,7 +13,7 @@ sine     ``A sin(omega t)``  ``A sin(wT) q``    ``1 - 2 cos(omega T) q + q^2``
 
 The thesis rounds ``2 cos(0.02) = 1.9996`` to 2, which turns the sinusoid's internal
 model into a ramp's (docs/method.md §5); the evaluation
-(:meth:`~symdesign.symbolic.derivation.Derivation.evaluate`) reproduces that only when
+(:meth:`~symdesign.symbolic.cache.Derivation.evaluate`) reproduces that only when
 asked (``[reference] round_digits``).
 
 Examples

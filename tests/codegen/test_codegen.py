@@ -46,7 +46,7 @@ import symdesign.codegen.generate as cg
 import symdesign.codegen.render as cg_render
 from symdesign import design, load_config
 from symdesign.cli import main
-from symdesign.symbolic import derivation
+from symdesign.symbolic import cache as derivation
 from symdesign.twin.design import numeric_design
 from symdesign.twin.law import twin_law
 

@@ -27,7 +27,7 @@ from symdesign.errors import ConfigError, NotCoprimeError, ParameterError, Unpla
 from symdesign.sim.exact import Scenario, SimulationError, simulate
 from symdesign.sim.loader import generated_controller, load_module
 from symdesign.symbolic import statespace
-from symdesign.symbolic.derivation import derive
+from symdesign.symbolic.cache import derive
 from symdesign.symbolic.symbols import PRIMARY, Fv, J, Pp, Pv, s, sigma0, sigma1
 from symdesign.twin.design import numeric_design
 from symdesign.verify.check import compare

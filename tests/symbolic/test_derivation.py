@@ -9,7 +9,7 @@ import sympy as sp
 
 from symdesign.config import Structure, load_config
 from symdesign.designs.evaluate import design
-from symdesign.symbolic import derivation as dv
+from symdesign.symbolic import cache as dv
 from symdesign.symbolic.deadbeat import deadbeat_polynomials
 from symdesign.symbolic.symbols import PRIMARY
 

@@ -69,7 +69,7 @@ from hypothesis import strategies as st
 from symdesign.config import Config, Structure, config_from_dict
 from symdesign.designs.evaluate import COND_LIMIT, Design, design
 from symdesign.errors import DegreeError, NotCoprimeError, ParameterError
-from symdesign.symbolic.derivation import derive
+from symdesign.symbolic.cache import derive
 from symdesign.twin.design import numeric_design
 from symdesign.verify.check import relative_difference
 
