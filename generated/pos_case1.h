@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 08a94577f7c76ba350a4f0f3ecefb6b3b23606812032051a61786b8e302f7727.
+ * Derivation hash: e325f819d3a0435b; spec hash: 6abc666b282dcc0dc4646504d1d9f269ec86a8c5e5d075723d1c5a6bcfef93ff.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 08c0b627a6c6af8421460c5ee43db2ce4c344183eb4c6df0034599ed611a87fe.
+ * Derivation hash: e325f819d3a0435b; spec hash: b46ec84f6ed25629c7c2500e934a60b13f187c6822b0e30bf7a28ea26217ea1a.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

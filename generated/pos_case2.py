@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: 08c0b627a6c6af8421460c5ee43db2ce4c344183eb4c6df0034599ed611a87fe.
+Derivation hash: e325f819d3a0435b; spec hash: b46ec84f6ed25629c7c2500e934a60b13f187c6822b0e30bf7a28ea26217ea1a.
 
 Design parameters::
 

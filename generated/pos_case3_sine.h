@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: bc50de0424eb7db15f115e4bf3d5b27bc0389fcdcb353c6cbf8042f7a9fad1cb.
+ * Derivation hash: e325f819d3a0435b; spec hash: 5f2fbf7547e8f765680268dbf68b65a784e175ae9678fe7b2b5dffcec1111f75.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

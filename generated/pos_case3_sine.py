@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: bc50de0424eb7db15f115e4bf3d5b27bc0389fcdcb353c6cbf8042f7a9fad1cb.
+Derivation hash: e325f819d3a0435b; spec hash: 5f2fbf7547e8f765680268dbf68b65a784e175ae9678fe7b2b5dffcec1111f75.
 
 Design parameters::
 

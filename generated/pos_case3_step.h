@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 618f07da5ed0e05f086f02ab5e66ad04f344ef97acd6f12b45bb2b4cb7cdf4ed.
+ * Derivation hash: e325f819d3a0435b; spec hash: e7ce41dd08221fa2fa313387f0475099fb53d121761d2e9b8715f3461b427966.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

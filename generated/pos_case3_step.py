@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: 618f07da5ed0e05f086f02ab5e66ad04f344ef97acd6f12b45bb2b4cb7cdf4ed.
+Derivation hash: e325f819d3a0435b; spec hash: e7ce41dd08221fa2fa313387f0475099fb53d121761d2e9b8715f3461b427966.
 
 Design parameters::
 

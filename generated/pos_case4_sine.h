@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 9fbd632ff39d10406f68114b5c5f095e4a695979fce349386162b6044a8c2ef8.
+ * Derivation hash: e325f819d3a0435b; spec hash: 83d603e0afac82f38dcf0d2629a929ad9a1f8d051aa8b6090cf35fd35096df14.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

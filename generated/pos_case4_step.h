@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 9a1da9672640f72007e2a26c1961b297157b9575d75635b07013f08f12c6f8c2.
+ * Derivation hash: e325f819d3a0435b; spec hash: 1db6464d715e13f988b41047db3a7cad0d22b6e0c5188b65b5408868d1b49dea.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

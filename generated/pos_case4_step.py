@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: 9a1da9672640f72007e2a26c1961b297157b9575d75635b07013f08f12c6f8c2.
+Derivation hash: e325f819d3a0435b; spec hash: 1db6464d715e13f988b41047db3a7cad0d22b6e0c5188b65b5408868d1b49dea.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 17e89638f277f665ea3fa2b07937fb828293a06ddc305fe2dd95e60be3c71134.
+ * Derivation hash: e325f819d3a0435b; spec hash: e14340e66b13e841dbf4488d30b8bdfcf5211ab1fea01e9705a1f377f78ad353.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

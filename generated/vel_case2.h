@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: b66aa724ff448935cdb4bc6c1f8e436f457bca5c6064246b04feeba573a5223b.
+ * Derivation hash: e325f819d3a0435b; spec hash: de6edbf573ceecde966121912b3de276f8614cd14450439bc7986cf959468449.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

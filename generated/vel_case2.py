@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: b66aa724ff448935cdb4bc6c1f8e436f457bca5c6064246b04feeba573a5223b.
+Derivation hash: e325f819d3a0435b; spec hash: de6edbf573ceecde966121912b3de276f8614cd14450439bc7986cf959468449.
 
 Design parameters::
 

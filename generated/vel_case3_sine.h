@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 8121088cf4f9debb815fa4fd4b1643edfe0d9ca0eb8797d8be3b170df4927607.
+ * Derivation hash: e325f819d3a0435b; spec hash: c018cd04a6c7b2af6cfdf881f86649db148b81513c9ca4d6d473612aa8561ff4.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

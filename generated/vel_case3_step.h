@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: fe24a77e339e93b2284d63c07b41a5af7e93daf29fc57a1c4e8d50f6ac44c27e.
+ * Derivation hash: e325f819d3a0435b; spec hash: bc6d39183b8688bcf20482bad4d97c9d50873adddec18e417768307d795dfe0f.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

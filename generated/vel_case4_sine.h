@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 358831add9579e7968b6e02e3940696bf571fd70e73a832e8ba2da538aa29ede.
+ * Derivation hash: e325f819d3a0435b; spec hash: 8cee3804cb33d7ed21e12d4c8e48d11cb44859061a3a6cc66014affb3797acd3.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: 358831add9579e7968b6e02e3940696bf571fd70e73a832e8ba2da538aa29ede.
+Derivation hash: e325f819d3a0435b; spec hash: 8cee3804cb33d7ed21e12d4c8e48d11cb44859061a3a6cc66014affb3797acd3.
 
 Design parameters::
 

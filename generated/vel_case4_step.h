@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 2c72bbe29dbf15b2; spec hash: 6107571674193f2d13e55009411cdc4724dfabfd6a6040b6451bef11be33e8d7.
+ * Derivation hash: e325f819d3a0435b; spec hash: 2e3d87b20015d2a05713c5086076d493ccf4beb6b5ff37ea197a610744ba8248.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

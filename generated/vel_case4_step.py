@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 2c72bbe29dbf15b2; spec hash: 6107571674193f2d13e55009411cdc4724dfabfd6a6040b6451bef11be33e8d7.
+Derivation hash: e325f819d3a0435b; spec hash: 2e3d87b20015d2a05713c5086076d493ccf4beb6b5ff37ea197a610744ba8248.
 
 Design parameters::
 

@@ -22,7 +22,6 @@ it), so the cache folder must be as trusted as the code.  :func:`read_entry` and
 Examples
 --------
 >>> from symdesign.config import Structure
-from symdesign.symbolic.expressions import ARGUMENTS, QUANTITIES, map_expressions, map_text
 >>> d = derive(Structure("velocity", "tanh", "settling", "deadbeat", "design", "step"))
 >>> out = d.evaluate({"J": 0.0023, "Fc": 0.28, "Fv": 0.0176, "lam": 2.0, "T": 0.01,
 ...                   "Ts": 0.01, "PO": 0.05, "Pv": 50.975})
@@ -302,7 +301,6 @@ class Derivation:
     Examples
     --------
     >>> from symdesign.config import Structure
-from symdesign.symbolic.expressions import ARGUMENTS, QUANTITIES, map_expressions, map_text
     >>> d = derive(Structure("velocity", "tanh", "settling", "deadbeat", "design", "step"))
     >>> d.quantity("K"), d.expanded("K")
     ([-Fc*lam - Fv + J*wn], [-Fc*lam - Fv + 4*J/Ts])
@@ -419,7 +417,6 @@ def derive(structure: Structure, *, use_disk: bool = True) -> Derivation:
     Examples
     --------
     >>> from symdesign.config import Structure
-from symdesign.symbolic.expressions import ARGUMENTS, QUANTITIES, map_expressions, map_text
     >>> st = Structure("velocity", "omit", "settling", "deadbeat", "design", "step")
     >>> derive(st) is derive(st)
     True
