@@ -29,7 +29,6 @@ from symdesign.designs.closed_form import (  # noqa: F401  (_check_coprime: batc
     _check_coprime,
     closed_form_design,
 )
-from symdesign.designs.effort import effort_limited
 from symdesign.symbolic.cache import Derivation
 
 __all__ = ["Design", "design", "COND_LIMIT"]
@@ -55,5 +54,7 @@ def design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
     """
     result = closed_form_design(cfg, derivation=derivation)
     if cfg.design.peak_command is not None or cfg.design.peak_force is not None:
+        # Imported here: the LP's scipy modules are loaded only by effort-limited designs.
+        from symdesign.designs.effort import effort_limited
         return effort_limited(result)
     return result

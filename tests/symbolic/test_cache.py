@@ -122,13 +122,13 @@ def test_a_bad_entry_is_discarded_with_one_warning_and_rebuilt(fresh, case, capl
     cache.derive(ST)
     path.write_text(_bad_texts(path)[case], encoding="utf-8")
     cache.clear_memory_cache()
-    before = derivation.DERIVATIONS_RUN["count"]
+    before = cache.DERIVATIONS_RUN["count"]
     with caplog.at_level(logging.WARNING, logger="symdesign.symbolic.cache"):
         d = cache.derive(ST)
     warnings = [r.getMessage() for r in caplog.records if r.name == "symdesign.symbolic.cache"]
     assert len(warnings) == 1, warnings
     assert str(path) in warnings[0] and "\n" not in warnings[0] and len(warnings[0]) < 400
-    assert len(calls) == 2 and derivation.DERIVATIONS_RUN["count"] == before + 1
+    assert len(calls) == 2 and cache.DERIVATIONS_RUN["count"] == before + 1
     _assert_good(d, path)                          # rebuilt whole, over the bad file
     assert not hasattr(builtins, EXECUTED), "a bad entry's evaluator ran"
     cache.clear_memory_cache()                     # and the rebuilt entry is used as is
@@ -204,10 +204,12 @@ def test_evaluator_arguments_are_the_primary_symbols():
     assert cache.ARGUMENTS == tuple(PRIMARY)
 
 
-def test_the_derivation_module_re_exports_the_cache():
-    for name in ("derive", "Derivation", "source_hash", "cache_dir", "clear_memory_cache",
-                 "DERIVATIONS_RUN", "QUANTITIES", "ARGUMENTS"):
-        assert getattr(derivation, name) is getattr(cache, name), name
+def test_the_pipeline_and_the_cache_share_their_vocabulary_not_each_other():
+    """The cache runs the pipeline on a miss; the pipeline never imports the cache back
+    (both read QUANTITIES and ARGUMENTS from symdesign.symbolic.expressions)."""
+    from symdesign.symbolic import expressions
+    assert cache.QUANTITIES is expressions.QUANTITIES and cache.ARGUMENTS is expressions.ARGUMENTS
+    assert not hasattr(derivation, "cache") and not hasattr(derivation, "derive")
 
 
 def test_a_bad_entry_in_a_fresh_process_is_rebuilt_by_sympy(tmp_path):
