@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: 6abc666b282dcc0dc4646504d1d9f269ec86a8c5e5d075723d1c5a6bcfef93ff.
+ * Derivation hash: 77cf6ba806398322; spec hash: 083c551dba4131803b2f8d36ca753d2521835d6196da165e3d2a8817b9469ff9.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

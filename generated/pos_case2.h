@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: b46ec84f6ed25629c7c2500e934a60b13f187c6822b0e30bf7a28ea26217ea1a.
+ * Derivation hash: 77cf6ba806398322; spec hash: bef4a1ad2862136e2df3b614d7f6848305d96041f3c82d908650493146e3e5b1.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: 5f2fbf7547e8f765680268dbf68b65a784e175ae9678fe7b2b5dffcec1111f75.
+ * Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e325f819d3a0435b; spec hash: 5f2fbf7547e8f765680268dbf68b65a784e175ae9678fe7b2b5dffcec1111f75.
+Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
 
 Design parameters::
 

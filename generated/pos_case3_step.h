@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: e7ce41dd08221fa2fa313387f0475099fb53d121761d2e9b8715f3461b427966.
+ * Derivation hash: 77cf6ba806398322; spec hash: 44143b3d4b25f965492aa4e006d0c38a444ef349766e1ea065a3de51aec8b711.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

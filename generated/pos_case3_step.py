@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e325f819d3a0435b; spec hash: e7ce41dd08221fa2fa313387f0475099fb53d121761d2e9b8715f3461b427966.
+Derivation hash: 77cf6ba806398322; spec hash: 44143b3d4b25f965492aa4e006d0c38a444ef349766e1ea065a3de51aec8b711.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: 83d603e0afac82f38dcf0d2629a929ad9a1f8d051aa8b6090cf35fd35096df14.
+ * Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

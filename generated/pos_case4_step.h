@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: 1db6464d715e13f988b41047db3a7cad0d22b6e0c5188b65b5408868d1b49dea.
+ * Derivation hash: 77cf6ba806398322; spec hash: baf9cb8ba13d925f715da16e7095b88d4d25b22166a9b3dbebd61541b32867bc.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

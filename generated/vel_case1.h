@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: e14340e66b13e841dbf4488d30b8bdfcf5211ab1fea01e9705a1f377f78ad353.
+ * Derivation hash: 77cf6ba806398322; spec hash: 59f7fbeabfdd3f64bcf4c2cad699ec3b5a186c873c068636d120f64da62d1ae0.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

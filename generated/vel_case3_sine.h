@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: c018cd04a6c7b2af6cfdf881f86649db148b81513c9ca4d6d473612aa8561ff4.
+ * Derivation hash: 77cf6ba806398322; spec hash: cc4ec1d367e2dce35c9016daade2de77b9440412bd18414a7c82dc8d9f0c3267.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: bc6d39183b8688bcf20482bad4d97c9d50873adddec18e417768307d795dfe0f.
+ * Derivation hash: 77cf6ba806398322; spec hash: 01077f7c01bc487da014a5aa83a899af480e98a5477d2ff0f58f2bfef02b4f02.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

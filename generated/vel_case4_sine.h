@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: 8cee3804cb33d7ed21e12d4c8e48d11cb44859061a3a6cc66014affb3797acd3.
+ * Derivation hash: 77cf6ba806398322; spec hash: f04df04278a9f6029be30097d70e17fd672bcdbedb36da4980e1e72d6fa059de.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

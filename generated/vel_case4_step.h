@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e325f819d3a0435b; spec hash: 2e3d87b20015d2a05713c5086076d493ccf4beb6b5ff37ea197a610744ba8248.
+ * Derivation hash: 77cf6ba806398322; spec hash: 99193b3be4105a8eaa693e55ab515cf626d5402be4ee759b6c78d0fbb2836e1a.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

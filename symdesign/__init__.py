@@ -20,7 +20,8 @@ The API, importable from here:
   exact Coulomb stick-slip;
 * the errors :class:`SymdesignError` (the base of all), :class:`ConfigError`,
   :class:`ParameterError`, :class:`NotCoprimeError`, :class:`DegreeError`,
-  :class:`EffortLimitError`, :class:`UnplaceableLoopError` (:mod:`symdesign.errors`);
+  :class:`EffortLimitError`, :class:`UnplaceableLoopError`, :class:`UnknownQuantityError`
+  (:mod:`symdesign.errors`);
 * ``__version__``.
 
 Each name is imported on first use (PEP 562), so ``import symdesign`` costs almost
@@ -62,14 +63,14 @@ _API: dict[str, str] = {
     "simulate": "symdesign.sim.exact",
     **{name: "symdesign.errors" for name in (
         "SymdesignError", "ConfigError", "ParameterError", "NotCoprimeError", "DegreeError",
-        "EffortLimitError", "UnplaceableLoopError")},
+        "EffortLimitError", "UnplaceableLoopError", "UnknownQuantityError")},
 }
 
 __all__ = [
     "Config", "Structure", "config_from_dict", "load_config",
     "Derivation", "derive", "Design", "design", "batch_design", "simulate",
     "SymdesignError", "ConfigError", "ParameterError", "NotCoprimeError", "DegreeError",
-    "EffortLimitError", "UnplaceableLoopError",
+    "EffortLimitError", "UnplaceableLoopError", "UnknownQuantityError",
     "__version__",
 ]
 

@@ -15,6 +15,7 @@ __all__ = [
     "DegreeError",
     "EffortLimitError",
     "UnplaceableLoopError",
+    "UnknownQuantityError",
 ]
 
 
@@ -45,3 +46,10 @@ class EffortLimitError(ParameterError):
 class UnplaceableLoopError(ConfigError):
     """The chosen loop structure cannot place the poles of the chosen design model for any
     gain (the LuGre velocity loop keeps a closed-loop pole at ``s = 0``)."""
+
+
+class UnknownQuantityError(SymdesignError, KeyError):
+    """A name asked for is not one of the design quantities (``Derivation.quantity``)."""
+
+    def __str__(self) -> str:          # the message, not KeyError's quoted repr of it
+        return str(self.args[0]) if self.args else ""

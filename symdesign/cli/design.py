@@ -55,8 +55,13 @@ def _cmd_design(args) -> int:
     for key in ("Np", "Dp", "Nr", "Dr", "N1", "Q1", "N2", "Dc"):
         print(f"  {key:<3}= {fmt_poly(out[key])}   (ascending q)")
     a = out["achieved"]
-    print(f"  achieved: Tf settles (2 %) in {a['settling_time']:.4g} s with {a['overshoot']:.3g} % "
-          f"overshoot; pole placement alone {a['placement_settling_time']:.4g} s")
+    if math.isfinite(a["settling_time"]):
+        print(f"  achieved: Tf settles (2 %) in {a['settling_time']:.4g} s with {a['overshoot']:.3g} % "
+              f"overshoot; pole placement alone {a['placement_settling_time']:.4g} s")
+    else:
+        print("  achieved: Tf does not settle (2 %) within its step-response horizon (an unstable "
+              "or numerically degenerate loop: check the gains and the times); pole placement "
+              f"alone {a['placement_settling_time']:.4g} s")
     print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
     return EXIT_OK
 

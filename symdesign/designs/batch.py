@@ -318,6 +318,9 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
         A parameter set whose ``Np`` shares a root with ``Dr`` or ``Dp`` (the row and
         its parameters are named).
     """
+    if not isinstance(cfg, Config):
+        raise ConfigError(f"batch_design() takes a Config (from symdesign.load_config), not "
+                          f"{type(cfg).__name__} {str(cfg)[:60]!r}")
     dsg = cfg.design
     if dsg.peak_command is not None or dsg.peak_force is not None:
         raise ConfigError("batch designs do not search effort-limited deadbeat degrees "
@@ -415,8 +418,9 @@ def _achieved_block(b: BatchDesign, rows: slice) -> dict[str, np.ndarray]:
     zoh = der.evaluate(dict(numbers, T=h))
     y = _lfilter_rows(_stack(zoh["Np"], m), _stack(zoh["Dp"], m), tuning._SAMPLES + 1)
     ts, po = _settling_rows(y, h)
-    ts = np.where(stable, ts, np.inf)
-    po = np.where(stable, po, np.inf)
+    settled = stable & np.all(np.isfinite(y), axis=1)     # as tuning.tf_step_metrics
+    ts = np.where(settled, ts, np.inf)
+    po = np.where(settled, po, np.inf)
     if b.config.design.loop == "velocity":
         pts, ppo = np.log(1.0 / tuning.BAND) / b.wn[rows], np.zeros(m)
     else:

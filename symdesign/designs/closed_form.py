@@ -26,7 +26,7 @@ import numpy as np
 
 from symdesign.config import Config
 from symdesign.designs import tuning
-from symdesign.errors import NotCoprimeError, ParameterError
+from symdesign.errors import ConfigError, NotCoprimeError, ParameterError
 from symdesign.symbolic import diophantine
 from symdesign.symbolic.cache import Derivation, derive
 
@@ -182,6 +182,13 @@ def _check_coprime(a: list[float], b: list[float], equation: str,
     return cond
 
 
+def _extremes(numbers: dict[str, Any]) -> str:
+    """The two parameters farthest from 1 in magnitude, for an overflow message."""
+    finite = {k: float(v) for k, v in numbers.items() if isinstance(v, (int, float)) and v}
+    far = sorted(finite, key=lambda k: -abs(np.log10(abs(finite[k]))))[:2]
+    return ", ".join(f"{k} = {finite[k]:g}" for k in far)
+
+
 def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
     """Evaluate the design of ``cfg`` from its (cached) closed forms, at the configured
     degrees (``[design] peak_command`` and ``peak_force`` are not looked at here).
@@ -202,6 +209,9 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
     ParameterError
         No gain meets the tuning criterion, or the numbers give a non-finite design.
     """
+    if not isinstance(cfg, Config):
+        raise ConfigError(f"design() takes a Config (from symdesign.load_config or config_from_dict), "
+                          f"not {type(cfg).__name__} {str(cfg)[:60]!r}")
     der = derivation or derive(cfg.structure())
     numbers = cfg.numbers()
     dsg = cfg.design
@@ -214,7 +224,14 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
             raise ParameterError(f"cannot choose gains automatically: {exc}; set design.Pv "
                                  "(and design.Pp) explicitly") from None
         numbers.update({k: tune[k] for k in tune["tuned"]})
-    out = der.evaluate(numbers, round_digits=cfg.reference.round_digits)
+    try:
+        out = der.evaluate(numbers, round_digits=cfg.reference.round_digits)
+    except (OverflowError, ZeroDivisionError) as exc:
+        # The printed closed forms use Python floats where a value is a scalar: an extreme
+        # parameter (J = 1e-300 in the position loop, sample_time = 1e300) overflows there.
+        raise ParameterError(f"the parameters give a non-finite design ({exc.__class__.__name__} "
+                             f"evaluating the closed forms at {_extremes(numbers)}); give values "
+                             "within a few orders of magnitude of the loop's time constants") from None
     Np, Dp, Nr, Dr = (_floats(out[k]) for k in ("Np", "Dp", "Nr", "Dr"))
     Tf_num, Tf_den = _floats(out["Tf_num"]), _floats(out["Tf_den"])
     values = Np + Dp + Tf_num + Tf_den + _floats(out["K"])

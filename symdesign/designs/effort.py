@@ -300,7 +300,10 @@ def _minimax(c0, u0, cols_c, cols_u, wc, wu) -> np.ndarray:
     res = linprog(cost, A_ub=np.vstack(blocks), b_ub=np.concatenate(rhs),
                   bounds=[(None, None)] * k + [(0, None)], method="highs")
     if res.status != 0:
-        raise ArithmeticError(f"the peak-minimising linear program failed: {res.message}")
+        raise EffortLimitError(f"the peak-minimising linear program has no solution ({res.message}); "
+                               "the peak limit or the parameters are out of the range it can "
+                               "handle: give design.peak_command / peak_force within a few orders "
+                               "of magnitude of the unlimited design's peaks (symdesign effort CONFIG)")
     return np.asarray(res.x[:k], dtype=float)
 
 

@@ -88,7 +88,10 @@ def tf_step_metrics(derivation, numbers: dict[str, Any]) -> tuple[np.ndarray, np
     for i in range(len(den)):
         if not np.isfinite(horizons[i]):
             continue
-        y = lfilter(Np[i], Dp[i], step)
+        with np.errstate(all="ignore"):
+            y = lfilter(Np[i], Dp[i], step)
+        if not np.all(np.isfinite(y)):      # the sampled recursion overflowed: not settled
+            continue
         ts[i], po[i] = settling_and_overshoot(y, h[i])
     return ts.reshape(shape), po.reshape(shape)
 

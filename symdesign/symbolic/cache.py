@@ -47,6 +47,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from symdesign.config import Structure
+from symdesign.errors import UnknownQuantityError
 from symdesign.symbolic.expressions import ARGUMENTS, QUANTITIES, map_expressions, map_text
 
 if TYPE_CHECKING:
@@ -334,6 +335,9 @@ class Derivation:
 
     def quantity(self, key: str) -> Any:
         """The closed form of ``key`` (one of :data:`QUANTITIES`), possibly in intermediates."""
+        if key not in QUANTITIES:
+            raise UnknownQuantityError(f"{key!r} is not a design quantity; choose one of "
+                                       + ", ".join(QUANTITIES))
         return self._exprs()["quantities"][key]
 
     @property

@@ -1,0 +1,56 @@
+"""Extreme but legal values: a typed one-line error or an honest report, never a traceback
+or a silent NaN; and the Python API refuses arguments of the wrong type with typed errors."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import symdesign
+from symdesign.cli import main
+from symdesign.errors import ConfigError, UnknownQuantityError
+
+VEL, POS = "examples/velocity_settling.toml", "examples/position_settling.toml"
+
+
+@pytest.mark.parametrize("config, override", [
+    (VEL, "design.settling_time=1e-300"),
+    (VEL, "design.sample_time=1e300"),
+    (POS, "design.sample_time=1e300"),
+    (POS, "plant.J=1e-300"),
+    (VEL, "design.peak_command=1e-300"),
+    (POS, "design.peak_command=1e-300"),
+])
+def test_extreme_values_are_one_line_errors(capsys, config, override):
+    code = main(["design", config, "--set", override])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "", (code, out, err)
+    assert err.count("\n") == 1 and err.startswith("symdesign: error: ") and "Traceback" not in err
+
+
+@pytest.mark.parametrize("override", ["design.settling_time=1e300", "design.Pv=1e-9"])
+def test_a_loop_that_does_not_settle_is_said_so_not_nan(capsys, override):
+    assert main(["design", VEL, "--set", override]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out and "does not settle" in out
+    d = symdesign.design(symdesign.load_config(VEL, [override]))
+    assert not math.isnan(d.achieved["settling_time"])
+
+
+@pytest.mark.parametrize("call", [
+    lambda: symdesign.design("examples/velocity_settling.toml"),
+    lambda: symdesign.design(None),
+    lambda: symdesign.batch_design("examples/velocity_settling.toml", {"J": [0.002]}),
+])
+def test_the_api_refuses_what_is_not_a_config(call):
+    with pytest.raises(ConfigError, match="takes a Config"):
+        call()
+
+
+def test_an_unknown_quantity_is_a_typed_key_error():
+    der = symdesign.derive(symdesign.load_config(VEL).structure())
+    with pytest.raises(UnknownQuantityError, match="'nope' is not a design quantity; choose one of zeta") as info:
+        der.quantity("nope")
+    assert isinstance(info.value, KeyError) and isinstance(info.value, symdesign.SymdesignError)
+    assert str(info.value).startswith("'nope' is not")
