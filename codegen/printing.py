@@ -2,7 +2,8 @@
 
 The law is built as SymPy expressions over symbols whose names are the target
 language's own spelling of the state and the constants (``self._r1`` in Python,
-``s->r1`` and ``NAME_N1_0`` in C) — the inner loop's by
+``s->r1`` and ``NAME_N1_0`` in C: each backend's ``printer.py``, found in
+:data:`PRINTERS`) — the inner loop's by
 :class:`~symdesign.designs.inner_loop.InnerLoop` itself (the numeric twin,
 :mod:`symdesign.twin.law`, states the whole law independently) — then printed with
 :func:`sympy.pycode` / :func:`sympy.ccode`.  The printers put terms in SymPy's canonical
@@ -20,11 +21,16 @@ from __future__ import annotations
 from typing import Any
 
 # SymPy loads on first use: rendering from cached terms (terms_cache.py) needs none.
+from symdesign.codegen.c import printer as c_printer
 from symdesign.codegen.lazy import sympy as sp
+from symdesign.codegen.python import printer as python_printer
 from symdesign.designs.inner_loop import InnerLoop
 
 __all__ = ["constants", "outer_terms", "inner_terms", "number", "compensation_terms",
-           "compensation_constants", "compensation_fields"]
+           "compensation_constants", "compensation_fields", "PRINTERS", "printer"]
+
+#: Each target language's printer class (its backend folder's ``printer.py``).
+PRINTERS = {"python": python_printer.Printer, "c": c_printer.Printer}
 
 
 def number(x: float) -> str:
@@ -32,17 +38,18 @@ def number(x: float) -> str:
     return repr(float(x))
 
 
-def _names(spec: dict[str, Any], lang: str) -> dict[str, Any]:
-    name = spec["name"]
-    if lang == "python":
-        const = lambda c: f"self.{c}"  # noqa: E731
-        state = lambda v: f"self._{v}"  # noqa: E731
-    elif lang == "c":
-        const = lambda c: f"{name}_{c}"  # noqa: E731
-        state = lambda v: f"s->{v}"  # noqa: E731
-    else:
-        raise ValueError(f"language {lang!r} is not 'python' or 'c'")
-    return {"const": const, "state": state}
+def printer(spec: dict[str, Any], lang: str):
+    """The printer of ``lang`` for the controller of ``spec``.
+
+    Examples
+    --------
+    >>> printer({"name": "vel"}, "c").const("Pv")
+    'vel_Pv'
+    """
+    try:
+        return PRINTERS[lang](spec["name"])
+    except KeyError:
+        raise ValueError(f"language {lang!r} is not one of {', '.join(PRINTERS)}") from None
 
 
 def constants(spec: dict[str, Any]) -> list[tuple[str, str]]:
@@ -57,12 +64,6 @@ def constants(spec: dict[str, Any]) -> list[tuple[str, str]]:
     return out + compensation_constants(spec)
 
 
-def _print(expr: sp.Expr, lang: str) -> str:
-    if lang == "python":
-        return sp.pycode(expr, fully_qualified_modules=False)
-    return sp.ccode(expr, standard="c99")
-
-
 def _sum(terms: list[tuple[int, sp.Expr]]) -> sp.Expr:
     """The signed sum of ``terms``."""
     return sp.Add(*[t if sign > 0 else -t for sign, t in terms])
@@ -70,16 +71,16 @@ def _sum(terms: list[tuple[int, sp.Expr]]) -> sp.Expr:
 
 def outer_terms(spec: dict[str, Any], lang: str) -> str:
     """``sum N1_i r_{k-i} - sum N2_i y_{k-i} - sum Dc_i c_{k-i}`` as code."""
-    n = _names(spec, lang)
+    pr = printer(spec, lang)
     sym = sp.Symbol
     terms = []
     for i in range(len(spec["N1"])):
-        terms.append((1, sym(n["const"](f"N1_{i}")) * sym("r" if i == 0 else n["state"](f"r{i}"))))
+        terms.append((1, sym(pr.const(f"N1_{i}")) * sym("r" if i == 0 else pr.state(f"r{i}"))))
     for i in range(len(spec["N2"])):
-        terms.append((-1, sym(n["const"](f"N2_{i}")) * sym("y" if i == 0 else n["state"](f"y{i}"))))
+        terms.append((-1, sym(pr.const(f"N2_{i}")) * sym("y" if i == 0 else pr.state(f"y{i}"))))
     for i in range(1, len(spec["Dc"])):
-        terms.append((-1, sym(n["const"](f"Dc_{i}")) * sym(n["state"](f"c{i}"))))
-    return _print(_sum(terms), lang)
+        terms.append((-1, sym(pr.const(f"Dc_{i}")) * sym(pr.state(f"c{i}"))))
+    return pr.code(_sum(terms))
 
 
 def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
@@ -93,20 +94,20 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
     >>> inner_terms({"name": "p", "loop": "position", "K": [1.0, 2.0]}, "c")
     {'rv': 'p_Pp*(c - q)', 'u': '-p_K_0*v - p_K_1*q + s->w', 'dw': 'p_Pv*p_Ti*(rv - v)'}
     """
-    n = _names(spec, lang)
+    pr = printer(spec, lang)
     sym = sp.Symbol
-    const = n["const"]
+    const = pr.const
     position = spec["loop"] == "position"
     law = InnerLoop(loop=spec["loop"], K=tuple(sym(const(f"K_{i}")) for i in range(len(spec["K"]))),
                     Pv=sym(const("Pv")), Pp=sym(const("Pp")) if position else None, Ti=sym(const("Ti")))
-    c, q, v, w = sym("c"), sym("q"), sym("v"), sym(n["state"]("w"))
+    c, q, v, w = sym("c"), sym("q"), sym("v"), sym(pr.state("w"))
     rv = law.velocity_demand(c, q)
     u = law.force(w, q, v)
     incr = law.integrator_increment(sym("rv"), v)
     comp = spec.get("compensation")
     if comp is not None:
-        u = u + _compensation_force(comp, n)
-    return {"rv": _print(rv, lang), "u": _print(u, lang), "dw": _print(incr, lang)}
+        u = u + _compensation_force(comp, pr)
+    return {"rv": pr.code(rv), "u": pr.code(u), "dw": pr.code(incr)}
 
 
 # ---------------------------------------------------------------- friction compensation
@@ -152,21 +153,17 @@ def compensation_fields(spec: dict[str, Any]) -> list[str]:
         ["p"] if comp["estimator"] == "observer" else [])
 
 
-def _compensation_force(comp: dict[str, Any], n: dict[str, Any]) -> sp.Expr:
+def _compensation_force(comp: dict[str, Any], pr) -> sp.Expr:
     sym = sp.Symbol
     force = sp.S.Zero
     if comp["feedforward"] != "none":
-        fc = sym(n["const"]("Fc"))
+        fc = sym(pr.const("Fc"))
         if comp["estimator"] == "adaptive":
-            fc = fc + sym(n["state"]("dfc"))
+            fc = fc + sym(pr.state("dfc"))
         force += fc * sym("s_ff")
     if comp["estimator"] == "observer":
         force += sym("d_hat")
     return force
-
-
-def _sgn(x: str, lang: str) -> str:
-    return f"(({x} > 0.0) - ({x} < 0.0))" if lang == "python" else f"(double)(({x} > 0.0) - ({x} < 0.0))"
 
 
 def compensation_terms(spec: dict[str, Any], lang: str) -> dict[str, str | None]:
@@ -185,40 +182,33 @@ def compensation_terms(spec: dict[str, Any], lang: str) -> dict[str, str | None]
     '(self._v1 > 0.0 and v > 0.0) or (self._v1 < 0.0 and v < 0.0)'
     """
     comp = spec["compensation"]
-    n = _names(spec, lang)
+    pr = printer(spec, lang)
     sym = sp.Symbol
-    const, state = n["const"], n["state"]
+    const, state = pr.const, pr.state
     out: dict[str, str | None] = {"s_ff": None, "d_hat": None, "dfc": None, "p": None,
                                   "dfc_floor": None, "slipping": None, "sv": None}
     ff = comp["feedforward"]
     if ff != "none":
         x = "rv" if ff == "reference" else "v"
         if comp["shape"] == "tanh":
-            arg = _print(sym(const("lam")) * sym(x), lang)
-            shape = f"math.tanh({arg})" if lang == "python" else f"tanh({arg})"
+            shape = pr.tanh(pr.code(sym(const("lam")) * sym(x)))
         else:
-            shape = _sgn(x, lang)
+            shape = pr.sgn(x)
         if ff == "measured":
-            dz = const("deadzone")
-            if lang == "python":
-                shape = f"0.0 if -{dz} < v < {dz} else {shape}"
-            else:
-                shape = f"(v > -{dz} && v < {dz}) ? 0.0 : {shape}"
+            shape = pr.zero_inside("v", const("deadzone"), shape)
         out["s_ff"] = shape
     if comp["estimator"] == "adaptive":
         v, v1, u1, dfc = sym("v"), sym(state("v1")), sym(state("u1")), sym(state("dfc"))
         friction = sym("sv") * (u1 - sym(const("Fv_half")) * (v + v1) - sym(const("J_Ti")) * (v - v1))
         step = sym(const("Ti")) * sym(const("gamma")) * (friction - sym(const("Fc")) - dfc)
-        out["dfc"] = _print(dfc + step, lang)
+        out["dfc"] = pr.code(dfc + step)
         out["dfc_floor"] = f"-{const('Fc')}"
-        out["sv"] = _sgn("v", lang)
-        v1s = state("v1")
-        out["slipping"] = (f"({v1s} > 0.0 and v > 0.0) or ({v1s} < 0.0 and v < 0.0)" if lang == "python"
-                           else f"({v1s} > 0.0 && v > 0.0) || ({v1s} < 0.0 && v < 0.0)")
+        out["sv"] = pr.sgn("v")
+        out["slipping"] = pr.same_sign(state("v1"), "v")
     if comp["estimator"] == "observer":
         v = sym("v")
-        out["d_hat"] = _print(sym(state("p")) - sym(const("obs_gain")) * v, lang)
-        out["p"] = _print(sym(const("obs_beta")) * (sym("u") - sym(const("Fv")) * v - sym("d_hat")), lang)
+        out["d_hat"] = pr.code(sym(state("p")) - sym(const("obs_gain")) * v)
+        out["p"] = pr.code(sym(const("obs_beta")) * (sym("u") - sym(const("Fv")) * v - sym("d_hat")))
     return out
 
 # ---------------------------------------------------------------- end of friction compensation

@@ -27,6 +27,7 @@ from __future__ import annotations
 import copy
 import functools
 import hashlib
+import importlib
 import json
 from pathlib import Path
 from typing import Any
@@ -41,8 +42,8 @@ _MEMORY: dict[str, dict[str, Any]] = {}
 
 @functools.lru_cache(maxsize=1)
 def terms_source() -> str:
-    """Hash of SymPy's version and of the source of ``printing.py``, ``designs/inner_loop.py``
-    (the law it prints) and this module.
+    """Hash of SymPy's version and of the source of ``printing.py``, each backend's
+    ``printer.py``, ``designs/inner_loop.py`` (the law it prints) and this module.
 
     Examples
     --------
@@ -52,7 +53,8 @@ def terms_source() -> str:
     from symdesign.designs import inner_loop
     h = hashlib.sha256(sympy_version().encode())
     # printing.py prints the inner law as designs/inner_loop.py describes it.
-    for path in (Path(printing.__file__), Path(inner_loop.__file__), Path(__file__)):
+    backends = [Path(importlib.import_module(cls.__module__).__file__) for cls in printing.PRINTERS.values()]
+    for path in (Path(printing.__file__), *backends, Path(inner_loop.__file__), Path(__file__)):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
