@@ -26,7 +26,7 @@ import control
 import numpy as np
 
 from symdesign.config import LUGRE_VELOCITY_LOOP, Config, DesignOptions, Plant, Reference
-from symdesign.errors import ConfigError, DegreeError, NotCoprimeError, UnplaceableLoopError
+from symdesign.errors import ConfigError, DegreeError, NotCoprimeError, ParameterError, UnplaceableLoopError
 
 __all__ = ["numeric_design"]
 
@@ -330,6 +330,10 @@ def _zoh_q(sys: control.StateSpace, T: float) -> tuple[np.ndarray, np.ndarray]:
     n = sys.nstates
     sysd = control.sample_system(sys, T, method="zoh")
     Ad, Bd, Cd = (np.asarray(M, dtype=float) for M in (sysd.A, sysd.B, sysd.C))
+    if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd))):
+        raise ParameterError(f"the numeric twin's ZOH discretization at T = {T:g} s is not finite "
+                             "(e^{AT} overflows); give parameters within a few orders of magnitude "
+                             "of the loop's time constants")
     # Dp = det(I - q Ad): the characteristic polynomial of Ad, coefficients from its
     # eigenvalues.  Np from the Markov parameters h_k = C Ad^(k-1) Bd, n_k =
     # sum_j d_j h_(k-j): converting the sampled state space with ss2tf would form

@@ -54,3 +54,10 @@ def test_an_unknown_quantity_is_a_typed_key_error():
         der.quantity("nope")
     assert isinstance(info.value, KeyError) and isinstance(info.value, symdesign.SymdesignError)
     assert str(info.value).startswith("'nope' is not")
+
+
+@pytest.mark.parametrize("config", [VEL, POS])
+def test_check_at_an_extreme_inertia_is_one_line(capsys, config):
+    code = main(["check", config, "--set", "plant.J=1e-300"])
+    out, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1 and err.startswith("symdesign: error: "), err
