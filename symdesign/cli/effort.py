@@ -31,6 +31,9 @@ def _cmd_effort(args) -> int:
     from symdesign.designs.effort import chosen_row, table_of
     from symdesign.sim.true_plant import true_plant
     cfg = load_config(args.config, args.overrides)
+    if args.true_plant is not None:            # an empty or unbounded run fails before the table
+        from symdesign.sim.sampling import check_work
+        check_work(cfg.design.sample_time, cfg.design.inner_ratio, args.true_plant, what="--true-plant")
     tab = table_of(cfg)
     if tab.peak_command_limit is not None or tab.peak_force_limit is not None:
         chosen_row(tab)                        # no degree meets the limit: the one-line error

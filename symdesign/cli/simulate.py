@@ -80,6 +80,9 @@ def _inner_loop(args, cfg) -> str:
 
 def _scenario(args, cfg):
     from symdesign.sim.exact import Scenario
+    from symdesign.sim.sampling import check_work
+    # An empty or unbounded run fails here, before any controller is generated.
+    check_work(cfg.design.sample_time, cfg.design.inner_ratio, args.duration, what="--duration")
     return Scenario(disturbance=args.disturbance, duration=args.duration, inner=_inner_loop(args, cfg))
 
 
@@ -166,10 +169,13 @@ def _cmd_compare(args) -> int:
 
 def _cmd_validate(args) -> int:
     from symdesign.sim.loader import generated_controller, load_module
-    from symdesign.studies.cases import validate
+    from symdesign.sim.sampling import check_work
+    from symdesign.studies.cases import VALIDATE_MIN_SAMPLES, validate
     if not (args.tol > 0 and math.isfinite(args.tol)):
         raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
     cfg = load_config(args.config, args.overrides)
+    check_work(cfg.design.sample_time, cfg.design.inner_ratio, args.duration,
+               min_samples=VALIDATE_MIN_SAMPLES, what="--duration")
     if args.controller:
         try:
             ctl = load_module(args.controller).Controller()

@@ -56,8 +56,11 @@ from symdesign.sim.sampling import (
     Q,
     U,
     V,
+    check_bounded,
     check_chatter,
+    check_work,
     disturbance,
+    divergence_bound,
     finite,
     mode_matrices,
     start,
@@ -108,10 +111,14 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
     Raises
     ------
     SimulationError
-        When the controller returns a non-finite value (the sample is named), or is not
+        When the controller returns a non-finite value (the sample is named), the closed
+        loop diverges (:func:`~symdesign.sim.sampling.check_bounded`), the run is shorter
+        than one outer sample or longer than
+        :func:`~symdesign.sim.sampling.check_work` allows, or the controller is not
         a controller made for ``cfg``.
     """
     scenario = Scenario() if scenario is None else scenario
+    check_work(cfg.design.sample_time, cfg.design.inner_ratio, scenario.duration)
     if cfg.plant.friction_law != "coulomb":    # Stribeck, Dahl, LuGre: nonlinear ODE path
         return simulate_dynamic(cfg, controller, scenario, gains=gains)
     return simulate_coulomb(cfg, controller, scenario, gains=gains)
@@ -135,8 +142,8 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
     Raises
     ------
     SimulationError
-        A controller output is not finite, the loop chatters, or the controller is not
-        one made for ``cfg``.
+        A controller output is not finite, the loop chatters or diverges, the duration
+        is out of bounds, or the controller is not one made for ``cfg``.
     """
     scenario = Scenario() if scenario is None else scenario
     if cfg.plant.friction_law != "coulomb":
@@ -251,32 +258,37 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
             mode = new
         return zz, mode, t
 
+    bound = divergence_bound(cfg.reference.amplitude, Fc, scenario.duration)
     mode = STICK if not linear else SLIP_FORWARD
-    for k in range(n_samples + 1):
-        t = k * T
-        r = r_of(t)
-        y = float(z[y_index])
-        c = finite(float(controller.outer_step(r, y)), "outer_step", k, T)
-        z[C] = c
-        for i in range(ratio):
-            if scenario.inner == "digital":
-                z[U] = finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
-                              "inner_step", k, T)
-            if mode == STICK:                  # a jump of the applied force may break it loose
-                new = mode_at_rest(z)
-                if new != mode:
-                    events.append((t + i * per_inner * h, mode, new))
-                    mode = new
-            if i == 0:
-                for key, val in (("t", t), ("r", r), ("y", y), ("c", c), ("u", motor(z)),
-                                 ("q", float(z[Q])), ("v", float(z[V]))):
-                    smp[key].append(val)
-                record(t, z, mode)
-                if k == n_samples:
-                    break
-            for j in range(per_inner):
-                z, mode, t_end = advance(z, mode, h, t + (i * per_inner + j) * h)
-                if not (i == ratio - 1 and j == per_inner - 1):
-                    record(t_end, z, mode)
+    # A diverging loop is stopped by check_bounded below; numpy's overflow and invalid-value
+    # warnings on its last step would only print lines before that one-line error.
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(n_samples + 1):
+            t = k * T
+            r = r_of(t)
+            y = float(z[y_index])
+            c = finite(float(controller.outer_step(r, y)), "outer_step", k, T)
+            z[C] = c
+            for i in range(ratio):
+                if scenario.inner == "digital":
+                    z[U] = finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
+                                  "inner_step", k, T)
+                if mode == STICK:                  # a jump of the applied force may break it loose
+                    new = mode_at_rest(z)
+                    if new != mode:
+                        events.append((t + i * per_inner * h, mode, new))
+                        mode = new
+                if i == 0:
+                    for key, val in (("t", t), ("r", r), ("y", y), ("c", c), ("u", motor(z)),
+                                     ("q", float(z[Q])), ("v", float(z[V]))):
+                        smp[key].append(val)
+                    record(t, z, mode)
+                    if k == n_samples:
+                        break
+                for j in range(per_inner):
+                    z, mode, t_end = advance(z, mode, h, t + (i * per_inner + j) * h)
+                    if not (i == ratio - 1 and j == per_inner - 1):
+                        record(t_end, z, mode)
+                check_bounded(z, bound, k, t_end)
 
     return trajectory(loop, T, scenario, rec, smp, events, r_of, h, n_samples)

@@ -58,8 +58,10 @@ from symdesign.sim.sampling import (
     Q,
     U,
     V,
+    check_bounded,
     check_chatter,
     disturbance,
+    divergence_bound,
     finite,
     mode_matrices,
     start,
@@ -153,7 +155,9 @@ def simulate_dynamic(cfg: Config, controller: Controller, scenario: Scenario | N
     Raises
     ------
     SimulationError
-        A controller output is not finite, the integrator fails, or the loop chatters.
+        A controller output is not finite, the integrator fails, the loop chatters or
+        diverges (its state past :func:`~symdesign.sim.sampling.divergence_bound`, or a
+        float overflow), or the duration is out of bounds.
     """
     scenario = Scenario() if scenario is None else scenario
     if cfg.plant.friction_law not in ("stribeck", "dahl", "lugre"):
@@ -254,6 +258,7 @@ def simulate_dynamic(cfg: Config, controller: Controller, scenario: Scenario | N
         for tp, yp in zip(sol.t, np.asarray(sol.y).reshape(_N, -1).T):
             yield tp, yp, smooth_mode(yp)
 
+    bound = divergence_bound(cfg.reference.amplitude, cfg.plant.Fc, scenario.duration)
     mode = STICK if hybrid else 0
     for k in range(n_samples + 1):
         t = k * T
@@ -298,6 +303,7 @@ def simulate_dynamic(cfg: Config, controller: Controller, scenario: Scenario | N
                                       f"|v| = {abs(float(z[V])):.3g} at the start of that hold); "
                                       "the simulation stopped there") from None
             z = np.array(out[-1][1], dtype=float)
+            check_bounded(z, bound, k, float(out[-1][0]))
             mode = out[-1][2]
             if hybrid and mode == STICK:
                 z[V] = 0.0

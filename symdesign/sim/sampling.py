@@ -11,7 +11,11 @@ constant for the affine terms); :mod:`symdesign.sim.ode` extends it by a frictio
 state.  :func:`mode_matrices` gives ``z' = M z`` in each Coulomb friction mode, with the
 continuous inner loop's rows from :class:`~symdesign.designs.inner_loop.InnerLoop`.  The
 rest is the bookkeeping of a run: :func:`timing`, :func:`start`, :func:`finite`,
-:func:`disturbance`, :func:`check_chatter` and :func:`trajectory`.
+:func:`disturbance`, :func:`check_chatter` and :func:`trajectory`, and the bounds of a
+run: :func:`check_work` (how many samples a request implies, before anything runs) and
+:func:`divergence_bound` with :func:`check_bounded` (a closed loop that grows without
+bound stops with :class:`~symdesign.sim.scenario.SimulationError` instead of running on to
+``1e300``).
 
 Examples
 --------
@@ -41,14 +45,31 @@ from symdesign.sim.scenario import SINE_DISTURBANCE, STEP_DISTURBANCE, Scenario,
 from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
 
 __all__ = ["Q", "V", "W", "C", "U", "S1", "S2", "ONE", "N_STATE", "MAX_EVENTS_PER_SECOND",
+           "MAX_OUTER_SAMPLES", "MAX_INNER_STEPS", "DIVERGENCE_BOUND",
            "mode_matrices", "timing", "start", "finite", "disturbance", "check_chatter",
-           "trajectory"]
+           "check_work", "divergence_bound", "check_bounded", "trajectory"]
 
 #: Indices of the augmented state.
 Q, V, W, C, U, S1, S2, ONE = range(8)
 N_STATE = 8
 #: More friction-mode switches than this per simulated second: the loop chatters.
 MAX_EVENTS_PER_SECOND = 100_000
+#: At most this many outer samples (``duration / T``) per simulation.  One outer sample
+#: of the exact Coulomb simulator costs about 2.3 ms and 14 kB (40 recorded points at the
+#: default resolution); 50000 samples (500 s at ``T = 0.01``) are about two minutes and
+#: 700 MB.  The thesis's runs and the report's take at most a few hundred samples.
+MAX_OUTER_SAMPLES = 50_000
+#: At most this many inner steps (outer samples times the inner ratio) per simulation:
+#: an inner step costs at least about 40 us and 350 bytes, so 10**6 of them are under a
+#: minute and 350 MB (at the default inner ratio 20 it is the outer limit again).
+MAX_INNER_STEPS = 1_000_000
+#: The closed loop has diverged when a state entry (``q``, ``v``, ``w``, ``c``, ``u``)
+#: exceeds this many times the run's natural scale (:func:`divergence_bound`).  A stable
+#: loop stays within a few orders of magnitude of the scale; an unstable one grows
+#: geometrically and passes ``1e12`` times it within a few samples of passing the
+#: stable loops' range, long before floats overflow (``1e308``), so the run stops there
+#: with the sample named instead of reporting an overshoot of ``1e134``.
+DIVERGENCE_BOUND = 1e12
 
 
 def mode_matrices(plant: Plant, loop: str, scenario: Scenario, gains: Gains | None
@@ -96,9 +117,95 @@ def mode_matrices(plant: Plant, loop: str, scenario: Scenario, gains: Gains | No
 
 def timing(T: float, ratio: int, scenario: Scenario) -> tuple[float, int, int, float, int]:
     """``T``, the inner ratio, dense points per inner step, the dense step ``h`` and the
-    number of samples of a run."""
+    number of samples of a run (within :func:`check_work`'s bounds, else
+    :class:`SimulationError`)."""
+    n_samples = check_work(T, ratio, scenario.duration)
     per_inner = max(1, math.ceil(scenario.resolution / ratio))
-    return T, ratio, per_inner, T / (ratio * per_inner), int(math.floor(scenario.duration / T + 1e-9))
+    return T, ratio, per_inner, T / (ratio * per_inner), n_samples
+
+
+def check_work(T: float, inner_ratio: int, duration: float, *, min_samples: int = 1,
+               what: str = "duration") -> int:
+    """The number of outer samples of a run of ``duration`` seconds at ``T``, or
+    :class:`SimulationError` when it is below ``min_samples`` or its work is above
+    :data:`MAX_OUTER_SAMPLES` outer samples or :data:`MAX_INNER_STEPS` inner steps.
+
+    ``what`` names the duration in the message (a command-line flag, say).
+
+    Examples
+    --------
+    >>> check_work(0.01, 20, 0.5)
+    50
+    >>> check_work(0.01, 20, 0.001)                        # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.sim.scenario.SimulationError: duration 0.001 s is shorter than one outer sample (T = 0.01 s) ...
+    >>> check_work(0.01, 20, 1e9)                          # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.sim.scenario.SimulationError: duration 1e+09 s is 1e+11 outer samples of T = 0.01 s; ...
+    """
+    if not (duration > 0 and math.isfinite(duration)):
+        raise SimulationError(f"{what} {duration!r} must be a positive number of seconds")
+    samples = duration / T
+    if samples + 1e-9 < min_samples:
+        need = "one outer sample" if min_samples == 1 else f"{min_samples} outer samples"
+        raise SimulationError(f"{what} {duration:g} s is shorter than {need} "
+                              f"(T = {T:g} s): give at least {min_samples * T:g} s")
+    if samples > MAX_OUTER_SAMPLES:
+        raise SimulationError(f"{what} {duration:g} s is {samples:.3g} outer samples of T = {T:g} s; "
+                              f"a simulation is limited to {MAX_OUTER_SAMPLES} "
+                              f"({MAX_OUTER_SAMPLES * T:g} s, a few minutes and under 1 GB)")
+    if samples * inner_ratio > MAX_INNER_STEPS:
+        raise SimulationError(f"{what} {duration:g} s is {samples * inner_ratio:.3g} inner steps "
+                              f"({samples:.3g} outer samples times the inner ratio {inner_ratio}); "
+                              f"a simulation is limited to {MAX_INNER_STEPS} "
+                              f"({MAX_INNER_STEPS / inner_ratio * T:g} s at this ratio)")
+    return int(math.floor(samples + 1e-9))
+
+
+def divergence_bound(amplitude: float, Fc: float, duration: float) -> float:
+    """The largest ``|q|``, ``|v|``, ``|w|``, ``|c|``, ``|u|`` a run may reach:
+    :data:`DIVERGENCE_BOUND` times the run's scale ``max(1, |A|, Fc, |d|) (1 + duration)**2``.
+
+    ``A`` is the reference amplitude, ``Fc`` the Coulomb friction and ``|d| = 1`` the
+    largest disturbance (the unit force of docs/method.md §1); the factor
+    ``(1 + duration)**2`` lets a ramp reference grow (``q = A t``, and ``A t**2 / 2`` under
+    a velocity loop) without ever reaching the bound.
+
+    Examples
+    --------
+    >>> divergence_bound(1.0, 0.28, 1.0)
+    4000000000000.0
+    """
+    scale = max(1.0, abs(amplitude), abs(Fc), abs(STEP_DISTURBANCE), SINE_DISTURBANCE[0])
+    return DIVERGENCE_BOUND * scale * (1.0 + duration) ** 2
+
+
+def check_bounded(z: np.ndarray, bound: float, k: int, t: float) -> None:
+    """Raise :class:`SimulationError` naming sample ``k``, time ``t`` and ``bound`` when an
+    entry of ``q``, ``v``, ``w``, ``c``, ``u`` in ``z`` is not finite or exceeds ``bound``
+    (:func:`divergence_bound`).
+
+    Examples
+    --------
+    >>> z = np.zeros(N_STATE)
+    >>> check_bounded(z, 1e12, 3, 0.03)
+    >>> z[V] = 5e12
+    >>> check_bounded(z, 1e12, 3, 0.03)                    # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.sim.scenario.SimulationError: the closed loop diverged: |v| = 5e+12 exceeds the bound 1e+12 ...
+    """
+    live = np.abs(z[:U + 1])
+    worst = float(np.max(live))
+    if worst <= bound:
+        return
+    names = ("q", "v", "w", "c", "u")
+    i = int(np.argmax(np.where(np.isfinite(live), live, np.inf)))
+    raise SimulationError(f"the closed loop diverged: |{names[i]}| = {float(live[i]):.3g} exceeds the bound "
+                          f"{bound:.3g} ({DIVERGENCE_BOUND:g} times max(1, |A|, Fc, |d|) (1 + duration)^2) "
+                          f"at sample k={k} (t={t:.6g} s); the simulation stopped there")
 
 
 def finite(value: float, what: str, k: int, T: float) -> float:

@@ -25,6 +25,7 @@ from symdesign.designs.effort import EffortTable, minimal_design
 from symdesign.sim.exact import simulate
 from symdesign.sim.loader import generated_controller
 from symdesign.sim.metrics import metrics
+from symdesign.sim.sampling import check_work
 from symdesign.sim.scenario import Scenario
 
 __all__ = ["true_plant"]
@@ -44,7 +45,15 @@ def true_plant(cfg: Config, tab: EffortTable, *, duration: float = 0.5) -> list[
     >>> cfg = load_config("examples/velocity_settling.toml", ["design.max_extra_degree=0"])
     >>> [sorted(col) for col in true_plant(cfg, table_of(cfg), duration=0.1)]
     [['peak_command', 'peak_force', 'settling_time']]
+
+    Raises
+    ------
+    SimulationError
+        ``duration`` is shorter than one outer sample or longer than
+        :func:`~symdesign.sim.sampling.check_work` allows (checked before any controller
+        is generated), or a simulation fails.
     """
+    check_work(cfg.design.sample_time, cfg.design.inner_ratio, duration)
     d = minimal_design(cfg)
     out = []
     for row in tab.rows:

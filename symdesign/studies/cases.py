@@ -31,9 +31,17 @@ import numpy as np
 
 from symdesign.config import Config
 from symdesign.sim.exact import DISTURBANCES, Gains, Scenario, simulate
+from symdesign.sim.sampling import check_work
 from symdesign.sim.trajectory import Trajectory
 
-__all__ = ["CASES", "case_config", "Validation", "validate", "trajectory_difference"]
+__all__ = ["CASES", "case_config", "Validation", "validate", "trajectory_difference",
+           "VALIDATE_MIN_SAMPLES"]
+
+#: :func:`validate` compares at least this many outer samples: the designs of the thesis
+#: settle within a few samples (a deadbeat loop in two to four), so ten samples cover the
+#: transient and some of the steady state; fewer would let a comparison of almost nothing
+#: report agreement.
+VALIDATE_MIN_SAMPLES = 10
 
 #: case number -> (design model, controller)
 CASES = {1: ("omit", "pole_placement"), 2: ("tanh", "pole_placement"),
@@ -86,7 +94,16 @@ def validate(cfg: Config, controller: Any, *, duration: float = 0.5, tol: float 
     the twin uses the twin's own gains.  With ``[compensation]`` on only the digital
     inner loop is compared: the compensation lives there, and the continuous inner loop
     (the thesis's, uncompensated) would not exercise it.
+
+    Raises
+    ------
+    SimulationError
+        ``duration`` is shorter than :data:`VALIDATE_MIN_SAMPLES` outer samples or longer
+        than :func:`~symdesign.sim.sampling.check_work` allows (checked before anything
+        is designed or simulated), or a simulation fails.
     """
+    check_work(cfg.design.sample_time, cfg.design.inner_ratio, duration,
+               min_samples=VALIDATE_MIN_SAMPLES)
     from symdesign.designs.evaluate import design
     from symdesign.twin.design import numeric_design
     from symdesign.twin.law import twin_law

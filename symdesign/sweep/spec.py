@@ -25,6 +25,8 @@ from symdesign.config import Config
 from symdesign.errors import ConfigError, ParameterError, SymdesignError
 from symdesign.sim.exact import Scenario
 from symdesign.sim.metrics import METRIC_KEYS
+from symdesign.sim.sampling import check_work
+from symdesign.sim.scenario import SimulationError
 
 #: Version of the table and its sidecar metadata.
 TABLE_FORMAT = 1
@@ -154,6 +156,13 @@ class SweepSpec:
         for key, val in (("--settling-spec", self.settling_spec), ("--overshoot-spec", self.overshoot_spec)):
             if val is not None and not (math.isfinite(val) and val > 0):
                 raise ParameterError(f"{key} {val!r} must be a positive number")
+        # Every sample simulates the same duration at the nominal rates: refuse an empty or
+        # unbounded one here, before a pool starts.
+        d = self.config.design
+        try:
+            check_work(d.sample_time, d.inner_ratio, self.scenario.duration, what="--duration")
+        except SimulationError as exc:
+            raise ParameterError(str(exc)) from None
 
     @property
     def specs(self) -> dict[str, float]:
