@@ -89,7 +89,13 @@ from symdesign.sweep.workers import _controller_source, simulate_chunk
 
 __all__ = ["VARY_NAMES", "Vary", "parse_vary", "SweepSpec", "SweepError", "SweepResult", "columns",
            "draw", "run_sweep", "read_table", "simulate_chunk", "TABLE_FORMAT", "SCHEDULER_TIMEOUT",
-           "check_scheduler_address", "MAX_SAMPLES"]
+           "check_scheduler_address", "MAX_SAMPLES", "MAX_WORKERS"]
+
+#: At most this many local worker processes (``--workers``): each holds a Python process
+#: with numpy and scipy (about 100 MB), so more would exhaust a machine's memory before
+#: it sped anything up; a cluster is reached with ``--scheduler``.  The pool never starts
+#: more processes than there are tasks.
+MAX_WORKERS = 256
 
 
 # ------------------------------------------------------------------------------ running
@@ -175,6 +181,9 @@ def _run_sweep(spec: SweepSpec, *, out, workers, chunk_size, scheduler, progress
     journal = None
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise ParameterError(f"--workers {workers!r} must be a whole number >= 1")
+    if workers is not None and workers > MAX_WORKERS:
+        raise ParameterError(f"--workers {workers!r} is more than the {MAX_WORKERS} local processes a "
+                             "sweep may start; use --scheduler for a cluster")
     if chunk_size is not None and chunk_size < 1:
         raise ParameterError(f"--chunk-size {chunk_size!r} must be a whole number >= 1")
     if out_path is not None:
@@ -229,7 +238,8 @@ def _run_sweep(spec: SweepSpec, *, out, workers, chunk_size, scheduler, progress
                 done[r[0]] = r
             bar.update(len(rows))
 
-        _execute(tasks, workers=slots, client=client, on_rows=on_rows)
+        # No more processes than tasks: the rest would start only to sit idle.
+        _execute(tasks, workers=min(slots, len(tasks)), client=client, on_rows=on_rows)
     finally:
         if bar is not None:
             bar.close()
