@@ -22,7 +22,8 @@ from symdesign import load_config
 from symdesign.sim.exact import DISTURBANCES, Scenario, simulate
 from symdesign.sim.loader import generated_controller
 from symdesign.sim.metrics import metrics
-from symdesign.studies.cases import CASES, case_config, trajectory_difference
+from symdesign.studies.cases import CASES, case_config
+from symdesign.verify.validate import trajectory_difference
 
 
 def run(cfg, sc):

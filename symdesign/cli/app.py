@@ -37,7 +37,7 @@ import sys
 from collections.abc import Sequence
 
 from symdesign.cli import design, effort, generate, report, simulate, sweep
-from symdesign.cli.common import EXIT_BAD_INPUT, EXIT_OK, Parser, UsageError
+from symdesign.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, UsageError
 from symdesign.errors import SymdesignError
 
 __all__ = ["main", "build_parser", "FAMILIES"]
@@ -67,6 +67,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         return EXIT_OK
+    except KeyboardInterrupt:
+        print("symdesign: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -170,7 +170,7 @@ def _cmd_compare(args) -> int:
 def _cmd_validate(args) -> int:
     from symdesign.sim.loader import generated_controller, load_module
     from symdesign.sim.sampling import check_work
-    from symdesign.studies.cases import VALIDATE_MIN_SAMPLES, validate
+    from symdesign.verify.validate import VALIDATE_MIN_SAMPLES, validate
     if not (args.tol > 0 and math.isfinite(args.tol)):
         raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
     cfg = load_config(args.config, args.overrides)

@@ -66,3 +66,14 @@ def test_sweep_workers_beyond_the_limit_refused(capsys):
     code, out, err = run(capsys, "sweep", VEL, "--vary", "J=±10%", "--samples", "2",
                          "--duration", "0.05", "--workers", "100000")
     assert code == 2 and out == "" and err.count("\n") == 1 and "--workers 100000" in err
+
+
+def test_ctrl_c_is_one_line_and_status_130(monkeypatch, capsys):
+    import symdesign.cli.design as design_commands
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+    monkeypatch.setitem(design_commands.COMMANDS, "design", interrupted)
+    from symdesign.cli import main
+    assert main(["design", "examples/velocity_settling.toml"]) == 130
+    assert capsys.readouterr().err == "symdesign: interrupted\n"

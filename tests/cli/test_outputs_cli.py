@@ -26,11 +26,11 @@ def no_simulation(monkeypatch):
         raise AssertionError("the simulation ran before the output path was checked")
 
     # Imported first: a module that binds simulate at import must not keep the stand-in.
-    import symdesign.studies.cases
     import symdesign.sweep.workers as sweep_run
+    import symdesign.verify.validate
 
-    assert symdesign.studies.cases.simulate is exact.simulate
-    for module in (exact, sweep_run, symdesign.studies.cases):
+    assert symdesign.verify.validate.simulate is exact.simulate
+    for module in (exact, sweep_run, symdesign.verify.validate):
         monkeypatch.setattr(module, "simulate", refuse)
 
 

@@ -10,7 +10,7 @@ from symdesign.cli import main
 from symdesign.codegen.generate import plan
 from symdesign.sim.loader import load_module
 from symdesign.sim.metrics import METRIC_KEYS
-from symdesign.studies.cases import validate
+from symdesign.verify.validate import validate
 
 VEL = "examples/velocity_settling.toml"
 

@@ -30,8 +30,8 @@ from symdesign.errors import ConfigError, ParameterError
 from symdesign.sim.exact import Scenario, simulate
 from symdesign.sim.loader import generated_controller
 from symdesign.sim.metrics import reversal_error
-from symdesign.studies.cases import validate
 from symdesign.studies.reversals import design_config, simulate_design
+from symdesign.verify.validate import validate
 
 ROOT = Path(__file__).resolve().parents[2]
 VEL = ROOT / "examples" / "velocity_settling.toml"

@@ -241,8 +241,8 @@ def test_effort_true_plant_columns(capsys):
 
 
 def test_check_and_validate_accept_an_effort_limited_design():
-    from symdesign.studies.cases import validate
     from symdesign.verify.check import compare
+    from symdesign.verify.validate import validate
     cfg = load_config(f"{EX}/position_settling.toml", ["design.peak_force=30"])
     assert compare(cfg).ok
     rep = validate(cfg, generated_controller(cfg), duration=0.1, inners=("continuous",),

@@ -14,7 +14,8 @@ from symdesign.sim.sampling import (
     check_work,
     divergence_bound,
 )
-from symdesign.studies.cases import VALIDATE_MIN_SAMPLES, case_config, validate
+from symdesign.studies.cases import case_config
+from symdesign.verify.validate import VALIDATE_MIN_SAMPLES, validate
 
 VEL = "examples/velocity_settling.toml"
 

@@ -18,7 +18,7 @@ from symdesign.sim.exact import Scenario, simulate
 from symdesign.sim.friction_laws import stribeck_curve
 from symdesign.sim.loader import generated_controller
 from symdesign.sim.trajectory import STICK
-from symdesign.studies.cases import trajectory_difference
+from symdesign.verify.validate import trajectory_difference
 
 EX = Path(__file__).resolve().parents[2] / "examples"
 PLANT = {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176}
