@@ -1,11 +1,11 @@
 """The walls between the layers (docs/architecture.md), statically and at run time.
 
 * ``lint-imports`` checks the contracts of ``[tool.importlinter]`` in pyproject.toml.  It
-  builds its graph from the package folder on ``sys.path``, and in the checkout
-  ``codegen/`` is not inside ``symdesign/``; so the package is staged as installed
-  (``symdesign/`` with ``codegen/`` as ``symdesign/codegen/``) in a temporary folder and
-  checked there.  A second run, with one forbidden import added to the staged copy,
-  shows that the check can fail.
+  builds its graph from the package folder on ``sys.path``; in the checkout
+  ``symdesign/codegen`` is a symbolic link to ``codegen/``, so the folder looks as
+  installed.  The tests run it on a copy of the package (the link followed) in a
+  temporary folder, so that a second run, with one forbidden import added to the copy,
+  shows that the check can fail without touching the checkout.
 * In a fresh interpreter, importing the light layers must not load the heavy libraries:
   ``import symdesign.twin`` no SymPy, ``import symdesign`` none of SymPy,
   ``scipy.signal``, python-control, Matplotlib, Dask or pandas.
@@ -34,7 +34,7 @@ def _lint_imports() -> str:
 
 
 def stage(dest: Path) -> Path:
-    """Copy the package into ``dest`` as it is installed: ``codegen/`` at ``symdesign/codegen/``.
+    """Copy the package into ``dest`` as it is installed, the link ``symdesign/codegen`` followed.
 
     Parameters
     ----------
@@ -47,8 +47,7 @@ def stage(dest: Path) -> Path:
         ``dest``, which now holds ``symdesign/``.
     """
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    shutil.copytree(ROOT / "symdesign", dest / "symdesign", ignore=ignore)
-    shutil.copytree(ROOT / "codegen", dest / "symdesign" / "codegen", ignore=ignore)
+    shutil.copytree(ROOT / "symdesign", dest / "symdesign", ignore=ignore, symlinks=False)
     return dest
 
 
@@ -65,6 +64,19 @@ def test_the_import_contracts_are_kept(tmp_path):
     res = run_lint_imports(stage(tmp_path))
     assert "Contracts:" in res.stdout, res.stdout + res.stderr
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_the_checkout_links_codegen_into_the_package():
+    link = ROOT / "symdesign" / "codegen"
+    assert link.is_symlink() and os.readlink(link) == "../codegen"
+    assert link.resolve() == (ROOT / "codegen").resolve()
+
+
+def test_lint_imports_runs_as_it_is_in_the_checkout():
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    res = subprocess.run([_lint_imports(), "--no-cache", "--no-logo"], cwd=ROOT, env=env,
+                         capture_output=True, text=True, check=False)
+    assert res.returncode == 0 and "0 broken" in res.stdout, res.stdout + res.stderr
 
 
 def test_the_staged_copy_is_the_installed_layout(tmp_path):
