@@ -27,6 +27,8 @@
 ``symdesign sweep CONFIG.toml --vary NAME=±P% [...] --samples N [--seed S] [--out FILE]``
 ``[...scenario flags...] [--workers N | --scheduler ADDRESS] [--json] [--plot FILE.png]``
     Robustness sweep: the nominal design on perturbed true plants; resumable table.
+``symdesign locus CONFIG.toml [--set ...] [--gain Pv|Pp] [--range LO:HI] [--json] [--plot FILE.png]``
+    The root locus of a loop gain: closed-form polynomial, breakaway points, asymptotes.
 
 Bad input prints one line ``symdesign: error: ...`` and exits with status 2.
 """
@@ -36,14 +38,14 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from symdesign.cli import design, effort, generate, report, simulate, sweep
+from symdesign.cli import design, effort, generate, locus, report, simulate, sweep
 from symdesign.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, UsageError
 from symdesign.errors import SymdesignError
 
 __all__ = ["main", "build_parser", "FAMILIES"]
 
 #: The command families, in the order ``--help`` lists their commands.
-FAMILIES = (design, generate, simulate, report, effort, sweep)
+FAMILIES = (design, generate, simulate, report, effort, sweep, locus)
 
 
 def build_parser() -> Parser:
