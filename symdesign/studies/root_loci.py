@@ -82,7 +82,14 @@ _THESIS_PV = 50.975
 
 def is_thesis_config(cfg: Config) -> bool:
     """Whether ``cfg`` designs on the thesis's axis with its specs (``tanh``, ``lam = 2``,
-    5 % overshoot, ``Ts = 0.01``) and, for the position loop, its ``Pv``."""
+    5 % overshoot, ``Ts = 0.01``) and, for the position loop, its ``Pv``.
+
+    Examples
+    --------
+    >>> from symdesign.config import load_config
+    >>> is_thesis_config(load_config("examples/position_settling.toml", ["design.Pv=60"]))
+    False
+    """
     n = cfg.numbers()
     same = all(math.isclose(float(n[k]), v, rel_tol=1e-12) for k, v in _THESIS_NUMBERS.items())
     if cfg.design.friction != "tanh" or not same:
@@ -106,7 +113,13 @@ def thesis_marks(cfg: Config, gain: str) -> dict[str, float]:
 
 
 def different_rules(po: float, ts: float, rules: tuple[str, ...] = SETTLING_RULES) -> list[dict]:
-    """The spec regions of ``rules`` whose settling verticals differ (by more than 0.1 %)."""
+    """The spec regions of ``rules`` whose settling verticals differ (by more than 0.1 %).
+
+    Examples
+    --------
+    >>> [round(r["sigma"], 1) for r in different_rules(0.05, 0.01)]
+    [331.9, 413.7]
+    """
     out: list[dict] = []
     for rule in rules:
         region = spec_region(po, ts, rule)
@@ -198,7 +211,18 @@ def locus_figure(rl: RootLocus, *, rules: tuple[str, ...] = SETTLING_RULES, titl
 
 def plot_locus(rl: RootLocus, path: str | os.PathLike[str], *, rules: tuple[str, ...] = SETTLING_RULES,
                title: str | None = None) -> Path:
-    """Draw :func:`locus_figure` into ``path`` (PNG, PDF or SVG by its extension)."""
+    """Draw :func:`locus_figure` into ``path`` (PNG, PDF or SVG by its extension).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from symdesign.config import load_config
+    >>> from symdesign.designs.locus import root_locus
+    >>> rl = root_locus(load_config("examples/velocity_settling.toml"))
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     plot_locus(rl, os.path.join(folder, "locus.svg")).read_bytes()[:5]
+    b'<?xml'
+    """
     from symdesign.sim.plots import check_plot_path, save_figure
     target, fmt = check_plot_path(path)
     return save_figure(locus_figure(rl, rules=rules, title=title), target, format=fmt)
