@@ -213,8 +213,9 @@ def test_report_from_an_empty_folder(installed):
     summary = data["claims_summary"]
     assert summary["total"] > 0 and 0 < summary["reproduced"] <= summary["total"]
     figures = sorted(p.name for p in (out / "figures").iterdir())
-    assert figures == sorted(f"{s['key']}.png" for s in data["scenarios"])
+    assert figures == sorted([f"{s['key']}.png" for s in data["scenarios"]]
+                             + [Path(entry["figure"]).name for entry in data["loci"]])
     assert all((out / "figures" / f).read_bytes().startswith(b"\x89PNG") for f in figures)
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert html.count("data:image/png;base64,") >= 12
+    assert html.count("data:image/png;base64,") >= 12 + 3
     assert data["title"] in html

@@ -15,6 +15,10 @@ one folder:
     ``symdesign simulate --json`` prints them, and the command that does.
 ``figures/<scenario>.png``
     The figures as files.
+``figures/locus-*.png``
+    The root loci of the thesis's gain choices (:mod:`symdesign.studies.root_loci`):
+    the velocity loop's ``Pv``, the position loop's ``Pp`` by settling time and overshoot
+    and by ITAE, each beside the thesis's statement about it.
 
 :func:`report_context` is the plain-data seam: a JSON-safe dict that is both
 ``report.json`` and the template's input, so the page shows nothing the data does not
@@ -30,7 +34,7 @@ Examples
 >>> with tempfile.TemporaryDirectory() as out:
 ...     files = write_report(rep, out)
 ...     sorted(p.name for p in files)
-['report.html', 'report.json', 'velocity-step-none.png']
+['locus-velocity.png', 'report.html', 'report.json', 'velocity-step-none.png']
 >>> rep.context["scenarios"][0]["runs"][0]["command"].split()[2].endswith("configs/velocity_settling.toml")
 True
 """
@@ -43,19 +47,21 @@ import json
 import math
 import os
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
+from symdesign.config import load_config
 from symdesign.errors import ConfigError
 from symdesign.fileio import check_target, folder_lock, inside, write_group
 from symdesign.jsonsafe import json_safe
 from symdesign.sim.metrics import METRIC_KEYS
 from symdesign.studies.chapter3 import BASE_CONFIGS, RunResult, ScenarioSpec, base_config, run_grid, scenario_grid
 from symdesign.studies.claims import LAG_WINDOW, TOLERANCE, Claim, evaluate_claims
+from symdesign.studies.root_loci import THESIS_LOCI, ThesisLocus
 
 __all__ = ["Report", "build_report", "report_context", "write_report", "check_examples", "prepare_out_dir",
            "REPORT_FILES"]
@@ -76,6 +82,8 @@ class Report:
     results: dict[str, dict[int, RunResult]]
     claims: list[Claim]
     context: dict[str, Any]
+    #: The thesis's root loci (key -> (its figure, the RootLocus)) of the loops simulated.
+    loci: dict[str, Any] = field(default_factory=dict)
 
 
 def build_report(root: str | Path | None = None, *, scenarios: Iterable[ScenarioSpec] | None = None,
@@ -98,12 +106,63 @@ def build_report(root: str | Path | None = None, *, scenarios: Iterable[Scenario
 
         results = run_grid(specs, root=root, progress=tick)
     claims = evaluate_claims(results)
-    return Report(specs, results, claims, report_context(specs, results, claims))
+    loci = thesis_loci(root, loops=[s.loop for s in specs])
+    return Report(specs, results, claims, report_context(specs, results, claims, loci, root), loci)
+
+
+def thesis_loci(root: str | Path | None = None, *, loops: Iterable[str] = ("velocity", "position")
+                ) -> dict[str, tuple[ThesisLocus, Any]]:
+    """The root loci of the thesis's three gain choices (:data:`~symdesign.studies.root_loci.THESIS_LOCI`)
+    for ``loops``, each on its base configuration with the thesis's gain marked.
+
+    Examples
+    --------
+    >>> t, rl = thesis_loci(loops=["velocity"])["locus-velocity"]
+    >>> t.figure, rl.marks[0].label, rl.marks[0].gain
+    ('3.1', 'thesis, Figure 3.1', 50.975)
+    """
+    from symdesign.designs.locus import root_locus
+    from symdesign.studies.root_loci import thesis_marks
+    out = {}
+    wanted = set(loops)
+    for t in THESIS_LOCI:
+        if t.loop not in wanted:
+            continue
+        cfg = load_config(base_config(t.loop, root), list(t.overrides))
+        out[t.key] = (t, root_locus(cfg, t.gain, marks=thesis_marks(cfg, t.gain)))
+    return out
+
+
+def _locus_context(t: ThesisLocus, rl, root: str | Path | None) -> dict[str, Any]:
+    import shlex
+
+    from symdesign.designs import tuning
+    from symdesign.symbolic.cache import derive
+    cfg = rl.config
+    ts, po = tuning.tf_step_metrics(derive(cfg.structure()), cfg.numbers())
+    path = base_config(t.loop, root)
+    try:
+        shown = path.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        shown = str(path)
+    parts = ["symdesign", "locus", shown] + [x for o in t.overrides for x in ("--set", o)]
+    parts += ["--gain", t.gain, "--plot", f"{t.key}.png"]
+    marks = [rl.chosen] + ([rl.tuned] if rl.tuned is not None else []) + list(rl.marks)
+    return {"key": t.key, "figure": f"figures/{t.key}.png", "thesis_figure": t.figure, "title": t.title,
+            "statement": t.statement, "gain": t.gain, "thesis_gain": t.value,
+            "polynomial": rl.polynomial_text(),
+            "breakaway": [[k, p.real, p.imag] for k, p in rl.breakaway],
+            "marks": [{"label": m.label, "gain": m.gain, "poles": m.to_pairs()} for m in marks],
+            "settling_time": float(ts), "overshoot": float(po), "command": shlex.join(parts)}
 
 
 def report_context(specs: list[ScenarioSpec], results: dict[str, dict[int, RunResult]],
-                   claims: list[Claim]) -> dict[str, Any]:
-    """The plain, JSON-safe content of the report (``report.json``; the template's input)."""
+                   claims: list[Claim], loci: dict[str, Any] | None = None,
+                   root: str | Path | None = None) -> dict[str, Any]:
+    """The plain, JSON-safe content of the report (``report.json``; the template's input).
+
+    ``loci`` (from :func:`thesis_loci`) adds the root-locus figures' entries.
+    """
     from symdesign.symbolic.cache import source_hash
 
     scenarios = []
@@ -128,6 +187,7 @@ def report_context(specs: list[ScenarioSpec], results: dict[str, dict[int, RunRe
         "metric_keys": list(METRIC_KEYS),
         "scenarios": scenarios,
         "designs": designs,
+        "loci": [_locus_context(t, rl, root) for t, rl in (loci or {}).values()],
         "claims": [c.to_dict() for c in claims],
         "claims_summary": {"reproduced": reproduced, "total": len(claims), "tolerance": TOLERANCE,
                            "lag_window": list(LAG_WINDOW)},
@@ -143,9 +203,11 @@ def write_report(report: Report, out_dir: str | Path) -> list[Path]:
     :class:`~symdesign.errors.ConfigError` when ``out_dir`` is a file or cannot be made.
     """
     from symdesign.sim.plots import compare_figure, save_png
+    from symdesign.studies.root_loci import locus_figure
 
     out = prepare_out_dir(out_dir)
     figures = {spec.key: inside(out, f"figures/{spec.key}.png", what="figure") for spec in report.scenarios}
+    figures.update({key: inside(out, f"figures/{key}.png", what="figure") for key in report.loci})
     with folder_lock(out):                      # two reports into one folder: one after the other
         for path in figures.values():           # every target checked before anything is written
             check_target(path, what="report figure")
@@ -154,6 +216,11 @@ def write_report(report: Report, out_dir: str | Path) -> list[Path]:
             trajs = {f"case {case}": res.trajectory for case, res in sorted(report.results[spec.key].items())}
             path = save_png(compare_figure(trajs, title=spec.title), figures[spec.key])
             images[spec.key] = base64.b64encode(path.read_bytes()).decode("ascii")
+            written.append(path)
+        for key, (t, rl) in report.loci.items():
+            fig = locus_figure(rl, title=f"root locus of {t.gain}, {t.title} (the thesis's Figure {t.figure})")
+            path = save_png(fig, figures[key])
+            images[key] = base64.b64encode(path.read_bytes()).decode("ascii")
             written.append(path)
         ctx = report.context
         html = _environment().get_template("report.html.jinja").render(

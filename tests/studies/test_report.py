@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import json
 import re
+from html import unescape
 from html.parser import HTMLParser
 
 import numpy as np
@@ -73,9 +74,15 @@ def test_html_is_self_contained_with_real_figures(report_dir, report_json):
     html = (report_dir / "report.html").read_text()
     page = _Page()
     page.feed(html)
-    assert len(page.images) == 12
+    loci = report_json["loci"]
+    assert [entry["thesis_figure"] for entry in loci] == ["3.1", "3.27", "3.30"]
+    assert len(page.images) == 12 + len(loci)
     assert not re.search(r'(src|href)="(?!data:|#)', html), "the page must not reference other files"
-    for src, s in zip(page.images, report_json["scenarios"]):
+    for src, entry in zip(page.images, loci):           # the root loci come before the scenarios
+        assert base64.b64decode(src.removeprefix("data:image/png;base64,")) == \
+            (report_dir / entry["figure"]).read_bytes()
+        assert entry["statement"] in unescape(html)
+    for src, s in zip(page.images[len(loci):], report_json["scenarios"]):
         png = base64.b64decode(src.removeprefix("data:image/png;base64,"))
         assert png == (report_dir / s["figure"]).read_bytes()
     # A figure is a real plot: many colours (lines of four cases), not a blank canvas.
@@ -83,8 +90,9 @@ def test_html_is_self_contained_with_real_figures(report_dir, report_json):
     img = imread(report_dir / "figures" / "velocity-sine-none.png")
     colours = np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)
     assert len(colours) > 50
-    # Tables: the claims, the designs of both loops, one per scenario, and the cases' key.
-    assert page.tables == 1 + 1 + 2 + 12
+    # Tables: the claims, the designs of both loops, one per root locus, one per scenario, and
+    # the cases' key.
+    assert page.tables == 1 + 1 + 2 + len(loci) + 12
 
 
 def test_claims_state_a_verdict_with_the_measured_figure(report_json):
