@@ -179,8 +179,25 @@ class RootLocus:
         return np.array([sum(c * k**i for i, c in enumerate(row)) for row in reversed(self.coefficients)])
 
     def poles(self, k: float) -> tuple[complex, ...]:
-        """The closed loop's poles at gain ``k``, sorted by real then imaginary part."""
-        return _sorted_roots(self.polynomial_coefficients(k))
+        """The closed loop's poles at gain ``k``, sorted by real then imaginary part.
+
+        Raises
+        ------
+        ParameterError
+            The polynomial's coefficients overflow at ``k``.
+
+        Examples
+        --------
+        >>> from symdesign.config import load_config
+        >>> rl = root_locus(load_config("examples/velocity_settling.toml"))
+        >>> [round(p.real, 6) for p in rl.poles(92.0)]
+        [-200.0, -200.0]
+        """
+        den = self.polynomial_coefficients(k)
+        if not np.all(np.isfinite(den)):
+            raise ParameterError(f"the characteristic polynomial is not finite at {self.gain} = {k:g}; "
+                                 "choose a smaller --range")
+        return _sorted_roots(den)
 
     def mark(self, label: str, k: float) -> Mark:
         """A :class:`Mark` of gain ``k``."""

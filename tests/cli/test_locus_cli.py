@@ -59,6 +59,7 @@ def test_plot(tmp_path, capsys):
     (["--range", "9:1"], ("--range '9:1'",)),
     (["--range=-1:1"], ("--range '-1:1'",)),
     (["--range", "0:nan"], ("--range '0:nan'",)),
+    (["--range", "0:1e308"], ("not finite at Pv =", "smaller --range")),
 ])
 def test_bad_flags_are_one_line(capsys, one_line_error, argv, needles):
     one_line_error(main(["locus", VEL, *argv]), *needles)
