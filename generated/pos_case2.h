@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: bef4a1ad2862136e2df3b614d7f6848305d96041f3c82d908650493146e3e5b1.
+ * Derivation hash: 5418a2ed49756783; spec hash: 5548b163a744136c31b5541b6ab2e1b956ac7c5f2bf03c9fe0a5b1a27e963611.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

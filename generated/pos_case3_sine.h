@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
+ * Derivation hash: 5418a2ed49756783; spec hash: ad14b5e3950ee77079a95a1354b175be0a929eed6cebe89f06a0df1b12afc2ff.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
+ * Derivation hash: 5418a2ed49756783; spec hash: b00cdd6ca402c975d3a8ca7eba8a1ce1fed5f7364d4dd0aea7c45b1cd2ba38eb.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

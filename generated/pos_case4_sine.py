@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
+Derivation hash: 5418a2ed49756783; spec hash: b00cdd6ca402c975d3a8ca7eba8a1ce1fed5f7364d4dd0aea7c45b1cd2ba38eb.
 
 Design parameters::
 

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: baf9cb8ba13d925f715da16e7095b88d4d25b22166a9b3dbebd61541b32867bc.
+Derivation hash: 5418a2ed49756783; spec hash: 2faaf07b96aac15fc6fbaabd419ad56c375b01709a3a521992568ca7e02c7448.
 
 Design parameters::
 

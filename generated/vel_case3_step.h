@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 01077f7c01bc487da014a5aa83a899af480e98a5477d2ff0f58f2bfef02b4f02.
+ * Derivation hash: 5418a2ed49756783; spec hash: 2cf8bd68220c621aafa10741055db1b6f3ca93bd7cd83c801fcc7e43756aec1c.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: f04df04278a9f6029be30097d70e17fd672bcdbedb36da4980e1e72d6fa059de.
+Derivation hash: 5418a2ed49756783; spec hash: 0e88666ec73c818d620ef3754bcd2f18286cb35340ba9ebd93943d102195919d.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 99193b3be4105a8eaa693e55ab515cf626d5402be4ee759b6c78d0fbb2836e1a.
+ * Derivation hash: 5418a2ed49756783; spec hash: b3baa15f267a2a4fa20736a8a23286ea6409d39dc43d219a171d10ae8a5f3fbf.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 99193b3be4105a8eaa693e55ab515cf626d5402be4ee759b6c78d0fbb2836e1a.
+Derivation hash: 5418a2ed49756783; spec hash: b3baa15f267a2a4fa20736a8a23286ea6409d39dc43d219a171d10ae8a5f3fbf.
 
 Design parameters::
 
