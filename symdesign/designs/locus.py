@@ -252,15 +252,28 @@ def _sorted_roots(den: np.ndarray) -> tuple[complex, ...]:
 
 
 def _track(gains: np.ndarray, locus: RootLocus) -> np.ndarray:
-    """Roots at each gain, ordered so that each column is one continuous branch."""
-    from scipy.optimize import linear_sum_assignment
-    rows = [np.array(locus.poles(float(gains[0])), dtype=complex)]
-    for k in gains[1:]:
-        new = np.array(locus.poles(float(k)), dtype=complex)
-        prev = rows[-1]
-        cost = np.abs(prev[:, None] - new[None, :])
-        _, cols = linear_sum_assignment(cost)
-        rows.append(new[cols])
+    """Roots at each gain, ordered so that each column is one continuous branch.
+
+    The roots of every gain are the eigenvalues of the companion matrices, in one batch;
+    each gain's roots are then matched to the previous gain's by the permutation of least
+    total distance.
+    """
+    import itertools
+    coeffs = np.array([locus.polynomial_coefficients(float(k)) for k in gains])
+    if not np.all(np.isfinite(coeffs)):
+        bad = float(gains[np.argmax(~np.all(np.isfinite(coeffs), axis=1))])
+        raise ParameterError(f"the characteristic polynomial is not finite at {locus.gain} = {bad:g}; "
+                             "choose a smaller --range")
+    n = coeffs.shape[1] - 1
+    companion = np.zeros((len(gains), n, n))
+    companion[:, 0, :] = -coeffs[:, 1:] / coeffs[:, :1]
+    companion[:, np.arange(1, n), np.arange(n - 1)] = 1.0
+    roots = np.linalg.eigvals(companion)
+    perms = np.array(list(itertools.permutations(range(n))))
+    rows = [np.sort_complex(roots[0])]
+    for new in roots[1:]:
+        cost = np.abs(new[perms] - rows[-1][None, :]).sum(axis=1)
+        rows.append(new[perms[int(np.argmin(cost))]])
     return np.array(rows)
 
 
