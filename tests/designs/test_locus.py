@@ -131,3 +131,19 @@ def test_range_and_gain_are_checked():
     with pytest.raises(ConfigError, match="0 <= lo < hi"):
         root_locus(cfg, gain_range=(3.0, 1.0))
     assert math.isclose(root_locus(cfg, gain_range=(10.0, 20.0)).gains[0], 10.0)
+
+
+def test_a_warm_locus_imports_no_sympy():
+    import os
+    import subprocess
+    import sys
+
+    cfg = _config(STRUCTURES[0], 0.0023, 0.28, 0.0176, 2.0, 0.01, 5.0, 50.975, None)
+    root_locus(cfg)                                 # warms the session's disk cache
+    code = ("import sys; from symdesign.config import config_from_dict; "
+            "from symdesign.designs.locus import root_locus; "
+            f"rl = root_locus(config_from_dict({cfg.to_dict()!r})); "
+            "print(rl.breakaway[0][0], 'sympy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env=dict(os.environ)).stdout.split()
+    assert float(out[0]) == pytest.approx(4 * 0.0023 / 0.01**2) and out[1] == "False"
