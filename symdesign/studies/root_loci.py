@@ -167,7 +167,7 @@ def locus_figure(rl: RootLocus, *, rules: tuple[str, ...] = SETTLING_RULES, titl
             markersize=8, label=f"poles at {rl.gain} = 0")
     if rl.zeros:
         ax.plot([z.real for z in rl.zeros], [z.imag for z in rl.zeros], "o", color="k", markerfacecolor="none",
-                markersize=8, label="zeros")
+                markersize=8, label="zeros: s = " + ", ".join(f"{z.real:.5g}" for z in rl.zeros))
     for k, p in rl.breakaway:
         if rl.gain_range[0] <= k <= rl.gain_range[1]:
             ax.plot([p.real], [p.imag], "*", color="tab:orange", markersize=11,
