@@ -30,13 +30,15 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from symdesign.codegen.quantization import quantization_report
 from symdesign.codegen.render import LANGUAGES, render_files, write_files
 from symdesign.codegen.spec import check_name, controller_spec, spec_hash
 from symdesign.config import Config, load_config
-from symdesign.errors import ConfigError
+from symdesign.errors import ConfigError, QuantizationError
 from symdesign.fileio import LOCK_NAME, check_folder, check_target, folder_lock, inside, is_temporary, name_max
 
-__all__ = ["generate", "regenerate", "plan", "render_plan", "MANIFEST", "PLAN", "parse_languages"]
+__all__ = ["generate", "regenerate", "plan", "render_plan", "MANIFEST", "PLAN", "parse_languages",
+           "QuantizationWarning", "quantization_line"]
 
 MANIFEST = "MANIFEST.json"
 PLAN = Path("examples") / "generated.toml"
@@ -66,16 +68,49 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str], dict]:
+class QuantizationWarning(UserWarning):
+    """The stored coefficients move a closed-loop pole by more than the threshold."""
+
+
+def quantization_line(name: str, report: dict[str, Any]) -> str:
+    """One line of the quantization report of controller ``name``.
+
+    >>> quantization_line("vel", {"precision": "float", "realization": "direct", "poles": 2,
+    ...     "max_pole_displacement": 1e-7, "threshold": 0.01, "max_pole_radius": 0.2, "stable": True})
+    'vel: float, direct: 2 closed-loop poles moved by at most 1e-07 (threshold 0.01), largest |z| 0.2: stable'
+    """
+    return (f"{name}: {report['precision']}, {report['realization']}: {report['poles']} closed-loop "
+            f"poles moved by at most {report['max_pole_displacement']:.6g} (threshold "
+            f"{report['threshold']:g}), largest |z| {report['max_pole_radius']:.6g}: "
+            + ("stable" if report["stable"] else "UNSTABLE"))
+
+
+def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str], dict, dict]:
+    """The files, the spec and the quantization report; refused when the stored
+    controller would make the loop unstable (:class:`~symdesign.errors.QuantizationError`)."""
     from symdesign.designs.evaluate import design
     check_name(name)
     langs = parse_languages(tuple(languages))
-    spec = controller_spec(design(cfg), name=name)
-    return render_files(spec, languages=langs), spec
+    d = design(cfg)
+    spec = controller_spec(d, name=name)
+    report = quantization_report(spec, Np=d.Np, Dp=d.Dp)
+    if not report["stable"]:
+        raise QuantizationError(
+            f"controller {name!r} with codegen.precision = {report['precision']!r} and "
+            f"codegen.realization = {report['realization']!r} would make the closed loop unstable "
+            f"(a pole at |z| = {report['max_pole_radius']:.6g}, the design's largest is "
+            f"{report['design_max_pole_radius']:.6g}); nothing written: use precision = 'double' "
+            "or realization = 'delta' (docs/embedded.md)")
+    if report["max_pole_displacement"] > report["threshold"]:
+        warnings.warn(f"{quantization_line(name, report)}: the stored coefficients move a pole by more "
+                      f"than {report['threshold']:g} (docs/embedded.md, Quantization)",
+                      QuantizationWarning, stacklevel=3)
+    return render_files(spec, languages=langs), spec, report
 
 
-def _entry(spec: dict[str, Any], files: dict[str, str], source: dict[str, Any]) -> dict[str, Any]:
-    return {"spec_hash": spec_hash(spec), "source": source,
+def _entry(spec: dict[str, Any], files: dict[str, str], source: dict[str, Any],
+           report: dict[str, Any]) -> dict[str, Any]:
+    return {"spec_hash": spec_hash(spec), "source": source, "quantization": report,
             "files": {f: _sha256(t.encode()) for f, t in sorted(files.items())}}
 
 
@@ -141,8 +176,16 @@ def _sha256(data: bytes) -> str:
 
 def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
              languages: Iterable[str] = ("python", "c"),
-             source: dict[str, Any] | None = None) -> list[Path]:
+             source: dict[str, Any] | None = None,
+             on_report: Callable[[str, dict[str, Any]], None] | None = None) -> list[Path]:
     """Design ``cfg``, render controller ``name`` and write it into ``out_dir``.
+
+    The closed loop's poles with the coefficients as stored are checked first
+    (:func:`~symdesign.codegen.quantization.quantization_report`): a stored controller that
+    would make the loop unstable is refused (:class:`~symdesign.errors.QuantizationError`,
+    nothing written); a pole moved by more than the threshold gives a
+    :class:`QuantizationWarning`.  The report goes into the manifest's entry (key
+    ``quantization``) and, when given, to ``on_report(name, report)``.
 
     ``out_dir`` is created when missing (as ``mkdir -p``); a path that is a file is
     refused.  Returns the controller's files (not the manifest), sorted.
@@ -168,11 +211,13 @@ def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
     the folder is mid-update, and the next generation (or ``symdesign regenerate``)
     completes it.  Once the new manifest is in place the folder is consistent.
     """
-    files, spec = _render(cfg, name, languages)
+    files, spec, report = _render(cfg, name, languages)
     out = _out_folder(out_dir, files, create=True)
+    if on_report is not None:
+        on_report(name, report)
     with folder_lock(out):
         entries = _read_manifest(out)
-        entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()})
+        entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()}, report)
         written = write_files({**files, MANIFEST: _manifest_text(entries)}, out, last=MANIFEST)
     return [p for p in written if p.name != MANIFEST]
 
@@ -260,8 +305,8 @@ def plan(path: str | Path = PLAN) -> list[dict[str, Any]]:
     return items
 
 
-def render_plan(path: str | Path = PLAN, *, languages: Iterable[str] = ("python", "c")
-                ) -> dict[str, str]:
+def render_plan(path: str | Path = PLAN, *, languages: Iterable[str] = ("python", "c"),
+                on_report: Callable[[str, dict[str, Any]], None] | None = None) -> dict[str, str]:
     """Every file the plan produces (including the manifest), by file name, unwritten."""
     p = Path(path)
     langs = tuple(languages)
@@ -269,9 +314,12 @@ def render_plan(path: str | Path = PLAN, *, languages: Iterable[str] = ("python"
     entries: dict[str, Any] = {}
     for item in plan(p):
         cfg = load_config(p.parent / item["config"], item["set"])
-        rendered, spec = _render(cfg, item["name"], langs)
+        rendered, spec, report = _render(cfg, item["name"], langs)
+        if on_report is not None:
+            on_report(item["name"], report)
         files.update(rendered)
-        entries[item["name"]] = _entry(spec, rendered, {"config": item["config"], "set": item["set"]})
+        entries[item["name"]] = _entry(spec, rendered, {"config": item["config"], "set": item["set"]},
+                                       report)
     files[MANIFEST] = _manifest_text(entries)
     return files
 

@@ -28,6 +28,7 @@ from typing import Any
 
 import jinja2
 
+from symdesign.codegen.ordered_printing import embedded_context, is_default
 from symdesign.codegen.printing import compensation_fields, constants
 from symdesign.codegen.spec import spec_hash
 from symdesign.codegen.template_cache import CompiledTemplates
@@ -87,7 +88,7 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
     none = "None"
     # The law's printed terms, from the cache (SymPy prints them on a miss only).
     terms = printed_terms(spec, lang)
-    return {
+    ctx = {
         "spec": spec,
         "name": spec["name"],
         "NAME": spec["name"].upper(),
@@ -109,7 +110,36 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         "config_lines": config_lines,
         "spec_hash": spec_hash(spec),
         **_compensation_context(spec, lang),
+        **_default_arithmetic(spec, lang, terms),
     }
+    if not is_default(spec):
+        # [codegen] precision / realization: the law printed operation by operation.
+        ctx.update(embedded_context(spec, lang))
+        ctx["embedded_doc"] = _embedded_doc(spec)
+        ctx["unused_outer"] = len(ctx["state"]) == 1 + len(compensation_fields(spec))
+    return ctx
+
+
+def _default_arithmetic(spec: dict[str, Any], lang: str, terms: dict[str, Any]) -> dict[str, Any]:
+    """The number type's spellings as double/direct files have always had them."""
+    dw = terms["inner"]["dw"]
+    return {"real": "double", "zero": "0.0", "f32": False, "embedded_doc": None, "outer_pre": [],
+            "w_update": f"s->w += {dw};" if lang == "c" else f"self._w += {dw}",
+            "T_define": repr(float(spec["T"])), "Ti_define": repr(float(spec["Ti"]))}
+
+
+def _embedded_doc(spec: dict[str, Any]) -> str:
+    """One line for the banners: the number type and the outer law's form."""
+    prec = spec.get("precision", "double")
+    kind = ("IEEE binary32 (float) throughout; the Python module rounds every operation to "
+            "binary32 as the C does" if prec == "float" else "IEEE binary64 (double)")
+    if spec.get("realization", "direct") == "delta" and spec["controller"] != "pole_placement":
+        form = ("outer law in delta form: the numerators in the differences Delta = 1 - q "
+                "(T times the delta operator), c = sum n1_j Delta^j r - sum n2_j Delta^j y "
+                "- sum Dc_i c_(k-i)")
+    else:
+        form = "outer law in direct form (coefficients of the polynomials in q^-1)"
+    return f"{kind}; {form}"
 
 
 def _compensation_context(spec: dict[str, Any], lang: str) -> dict[str, Any]:

@@ -87,6 +87,10 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
     if cfg.compensation.enabled:
         # Only when on: the spec (and so every file) of an uncompensated design is unchanged.
         spec["compensation"] = compensation_spec(cfg)
+    if not cfg.codegen.is_default:
+        # Likewise: only a non-default [codegen] table enters the spec.
+        spec["precision"] = cfg.codegen.precision
+        spec["realization"] = cfg.codegen.realization
     json.dumps(spec, sort_keys=True, allow_nan=False)   # the seam is plain data, or fails here
     return spec
 

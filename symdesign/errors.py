@@ -16,6 +16,7 @@ __all__ = [
     "EffortLimitError",
     "UnplaceableLoopError",
     "UnknownQuantityError",
+    "QuantizationError",
 ]
 
 
@@ -53,3 +54,8 @@ class UnknownQuantityError(SymdesignError, KeyError):
 
     def __str__(self) -> str:          # the message, not KeyError's quoted repr of it
         return str(self.args[0]) if self.args else ""
+
+
+class QuantizationError(ParameterError):
+    """The controller as stored (``[codegen]`` precision and realization) would make the closed
+    loop unstable, though the design is stable (:mod:`symdesign.codegen.quantization`)."""

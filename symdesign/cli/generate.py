@@ -26,23 +26,59 @@ def add_parsers(sub) -> None:
                     help="the list of controllers (default examples/generated.toml)")
 
 
+def _quantization_lines():
+    """``on_report`` for generate/regenerate: the quantization report, one line on stderr
+    per controller (stdout keeps only the written paths)."""
+    import sys
+
+    from symdesign.codegen.generate import quantization_line
+
+    def report(name, rep):
+        print(f"quantization {quantization_line(name, rep)}", file=sys.stderr)
+    return report
+
+
+def _one_line_warnings(caught) -> None:
+    import sys
+
+    from symdesign.codegen.generate import QuantizationWarning
+    for w in caught:
+        if issubclass(w.category, QuantizationWarning):
+            print(f"warning: {w.message}", file=sys.stderr)
+        else:
+            import warnings
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+
+
 def _cmd_generate(args) -> int:
+    import warnings
     from pathlib import Path
 
     from symdesign.codegen.generate import generate, parse_languages
     langs = parse_languages(args.lang)
     cfg = load_config(args.config, args.overrides)
     name = args.name if args.name is not None else Path(args.config).stem
-    for path in generate(cfg, name=name, out_dir=args.out, languages=langs,
-                         source={"config": str(args.config), "set": list(args.overrides)}):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        paths = generate(cfg, name=name, out_dir=args.out, languages=langs,
+                         source={"config": str(args.config), "set": list(args.overrides)},
+                         on_report=_quantization_lines())
+    _one_line_warnings(caught)
+    for path in paths:
         print(path)
     return EXIT_OK
 
 
 def _cmd_regenerate(args) -> int:
+    import warnings
+
     from symdesign.codegen.generate import regenerate
     kept = []
-    paths = regenerate(args.out, plan_path=args.plan, on_kept=lambda path, why: kept.append((path, why)))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        paths = regenerate(args.out, plan_path=args.plan,
+                           on_kept=lambda path, why: kept.append((path, why)))
+    _one_line_warnings(caught)
     print(f"regenerated {len(paths)} files in {args.out}")
     for path, why in kept:
         print(f"kept {path}, which the plan no longer produces: {why}; delete it if it is not wanted")

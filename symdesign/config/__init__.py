@@ -24,7 +24,7 @@ from symdesign.config.vocabulary import __all__ as _vocabulary
 _LAZY = {
     **{name: "symdesign.config.load" for name in ("load_config", "config_from_dict", "apply_override")},
     **{name: "symdesign.config.schema" for name in ("Config", "Plant", "DesignOptions", "Limits",
-                                                     "Reference", "Structure", "Compensation",
+                                                     "Reference", "Structure", "Compensation", "Codegen",
                                                      "TABLES", "VALID_KEYS")},
 }
 

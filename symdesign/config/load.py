@@ -29,6 +29,7 @@ from symdesign.config.checks import choice, number, positive, shown
 from symdesign.config.schema import (
     TABLES,
     VALID_KEYS,
+    Codegen,
     Compensation,
     Config,
     DesignOptions,
@@ -55,6 +56,8 @@ from symdesign.config.vocabulary import (
     OBSERVER_BANDWIDTH_DEFAULT,
     PLANT_MODEL_KEYS,
     PLANT_MODELS,
+    PRECISIONS,
+    REALIZATIONS,
     REFERENCE_KINDS,
 )
 from symdesign.errors import ConfigError, ParameterError, UnplaceableLoopError
@@ -188,8 +191,9 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
     reference = _reference(raw["reference"])
     limits = _limits(raw["limits"])
     compensation = _compensation(raw["compensation"], design)
+    codegen = _codegen(raw["codegen"], compensation, limits)
     return Config(plant=plant, design=design, reference=reference, limits=limits,
-                  compensation=compensation)
+                  compensation=compensation, codegen=codegen)
 
 
 def _plant(values: dict[str, Any], friction: Any = None) -> Plant:
@@ -418,3 +422,17 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
     return Compensation(**out)
 
 # ---------------------------------------------------------------- end of friction compensation
+
+
+def _codegen(values: dict[str, Any], compensation: Compensation, limits: Limits) -> Codegen:
+    """The ``[codegen]`` table: how the generated controllers store their numbers."""
+    precision = choice("codegen", "precision", values.get("precision", "double"), PRECISIONS)
+    realization = choice("codegen", "realization", values.get("realization", "direct"), REALIZATIONS)
+    if precision == "float" and compensation.enabled:
+        raise ConfigError("codegen.precision = 'float' is not available with [compensation] yet "
+                          "(its float32 mirror in Python is not generated); use precision = "
+                          "'double', or leave [compensation] out")
+    if realization == "delta" and limits.c_max is not None:
+        raise ConfigError("codegen.realization = 'delta' does not clamp the command yet "
+                          "(limits.c_max is set); use realization = 'direct', or leave c_max out")
+    return Codegen(precision=precision, realization=realization)

@@ -23,7 +23,7 @@ from symdesign.config.checks import positive
 from symdesign.config.vocabulary import INNER_RATIO_DEFAULT, MAX_EXTRA_DEGREE_DEFAULT
 
 __all__ = ["Plant", "DesignOptions", "Limits", "Reference", "Structure", "Config", "Compensation",
-           "TABLES", "VALID_KEYS"]
+           "Codegen", "TABLES", "VALID_KEYS"]
 
 
 @dataclass(frozen=True)
@@ -164,6 +164,7 @@ class Config:
     reference: Reference = field(default_factory=Reference)
     limits: Limits = field(default_factory=Limits)
     compensation: Compensation = field(default_factory=lambda: Compensation())
+    codegen: Codegen = field(default_factory=lambda: Codegen())
 
     def structure(self) -> Structure:
         """The structural choices that key the symbolic derivation."""
@@ -212,6 +213,9 @@ class Config:
         if self.compensation.enabled:
             # Left out when off, so specs of uncompensated designs stay byte-identical.
             out["compensation"] = clean(self.compensation)
+        if not self.codegen.is_default:
+            # Likewise: only a non-default [codegen] table is part of the data.
+            out["codegen"] = clean(self.codegen)
         return out
 
     def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
@@ -269,9 +273,34 @@ class Compensation:
         return self.feedforward != "none" or self.estimator != "none"
 
 
+@dataclass(frozen=True)
+class Codegen:
+    """How the generated controllers store and compute their numbers (docs/embedded.md).
+
+    ``precision`` is the C type of every number (``"double"`` or ``"float"``, which the
+    Python module mirrors by rounding every operation to float32); ``realization`` is
+    the outer law's form: ``"direct"`` (the polynomials' coefficients in ``q^-1``) or
+    ``"delta"`` (a state-space form in the delta operator, whose coefficients do not
+    cancel as the sample time shrinks).  The defaults give the files as they always were.
+
+    Examples
+    --------
+    >>> Codegen().is_default, Codegen(precision="float").is_default
+    (True, False)
+    """
+
+    precision: str = "double"
+    realization: str = "direct"
+
+    @property
+    def is_default(self) -> bool:
+        """Whether every key has its default (the generated files are then unchanged)."""
+        return self == Codegen()
+
+
 #: The TOML tables and the dataclass each one fills.
 TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference": Reference,
-                           "limits": Limits, "compensation": Compensation}
+                           "limits": Limits, "compensation": Compensation, "codegen": Codegen}
 #: The keys each table accepts.
 VALID_KEYS: dict[str, tuple[str, ...]] = {
     name: tuple(f.name for f in cls.__dataclass_fields__.values()) for name, cls in TABLES.items()

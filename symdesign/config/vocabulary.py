@@ -47,6 +47,8 @@ __all__ = [
     "MAX_EXTRA_DEGREE_DEFAULT",
     "DISTURBANCES",
     "INNER_LOOPS",
+    "PRECISIONS",
+    "REALIZATIONS",
 ]
 
 LOOPS = ("velocity", "position")
@@ -108,3 +110,9 @@ MAX_EXTRA_DEGREE_DEFAULT = 4
 DISTURBANCES = ("none", "step", "sine")
 #: Inner-loop kinds of a simulation: the thesis's continuous loop, or the generated digital one.
 INNER_LOOPS = ("continuous", "digital")
+
+#: ``[codegen] precision``: the generated code's number type (docs/embedded.md).
+PRECISIONS = ("double", "float")
+#: ``[codegen] realization``: the outer law in direct form (``q^-1`` coefficients) or in
+#: the delta operator's state-space form (docs/embedded.md).
+REALIZATIONS = ("direct", "delta")

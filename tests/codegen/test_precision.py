@@ -1,0 +1,264 @@
+"""``[codegen] precision`` and ``realization``: the configuration keys, the generated code
+(float C that compiles with the promotion warnings and agrees with the Python module bit for
+bit; the delta form realizing the same law), and the quantization report (docs/embedded.md).
+
+The default files are checked byte for byte against ``generated/`` by
+``tests/codegen/test_codegen.py``; here only non-default variants are generated."""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import json
+import random
+import shutil
+import subprocess
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symdesign.cli import main
+from symdesign.codegen import generate as cg
+from symdesign.codegen.quantization import THRESHOLD, quantization_report
+from symdesign.codegen.realization import delta_coefficients, f32, to_differences
+from symdesign.config import config_from_dict, load_config
+from symdesign.designs.evaluate import design
+from symdesign.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[2]
+VEL = ROOT / "examples" / "velocity_settling.toml"
+POS = ROOT / "examples" / "position_settling.toml"
+GCC = shutil.which("gcc")
+GCC_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+FLOAT_FLAGS = ["-Wdouble-promotion", "-Wfloat-conversion"]
+
+#: Designs the variants are generated from: (config, overrides).
+DESIGNS = {
+    "vel": (VEL, []),
+    "vel_pp": (VEL, ["design.controller=pole_placement"]),
+    "pos": (POS, ["design.friction=omit"]),
+    "pos_tanh_umax": (POS, ["limits.u_max=3.0"]),
+    "pos_1khz": (POS, ["design.friction=omit", "design.sample_time=0.001", "design.settling_time=0.1"]),
+    "vel_cmax": (VEL, ["limits.c_max=2.0"]),
+}
+VARIANTS = [(d, p, r) for d in DESIGNS for p in ("double", "float") for r in ("direct", "delta")
+            if not (p == "double" and r == "direct") and not (d == "vel_cmax" and r == "delta")]
+
+
+def _name(d: str, p: str, r: str) -> str:
+    return f"{d}_{p}_{r}"
+
+
+def _cfg(d: str, p: str = "double", r: str = "direct"):
+    path, sets = DESIGNS[d]
+    extra = [] if (p, r) == ("double", "direct") else [f"codegen.precision={p}", f"codegen.realization={r}"]
+    return load_config(path, sets + extra)
+
+
+@pytest.fixture(scope="module")
+def variants(tmp_path_factory) -> Path:
+    """Every variant and the default of each design, generated into one folder."""
+    out = tmp_path_factory.mktemp("variants")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cg.QuantizationWarning)     # the 1 kHz float loop warns
+        for d in DESIGNS:
+            for p, r in [("double", "direct")] + [(p, r) for dd, p, r in VARIANTS if dd == d]:
+                cg.generate(_cfg(d, p, r), name=_name(d, p, r), out_dir=out)
+    return out
+
+
+def _module(path: Path):
+    spec = importlib.util.spec_from_file_location(f"_prec_{path.stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_BUILT: dict[Path, ctypes.CDLL] = {}
+
+
+def _c_lib(folder: Path, name: str, precision: str) -> ctypes.CDLL:
+    src = folder / f"{name}.c"
+    if src not in _BUILT:
+        lib = folder / f"lib{name}.so"
+        flags = GCC_FLAGS + (FLOAT_FLAGS if precision == "float" else [])
+        out = subprocess.run([GCC, *flags, "-O2", "-shared", "-fPIC", "-I", str(folder), "-o", str(lib),
+                              str(src), "-lm"], capture_output=True, text=True, check=False)
+        assert out.returncode == 0, out.stderr
+        _BUILT[src] = ctypes.CDLL(str(lib))
+    return _BUILT[src]
+
+
+class _CController:
+    """The C controller through ctypes (state: a buffer of its number type)."""
+
+    def __init__(self, lib, name: str, precision: str, n_state: int):
+        t = ctypes.c_float if precision == "float" else ctypes.c_double
+        self.buf = (t * n_state)()
+        self._outer = getattr(lib, f"{name}_outer_step")
+        self._outer.restype, self._outer.argtypes = t, [ctypes.POINTER(t), t, t]
+        self._inner = getattr(lib, f"{name}_inner_step")
+        self._inner.restype, self._inner.argtypes = t, [ctypes.POINTER(t), t, t, t]
+        init = getattr(lib, f"{name}_init")
+        init.restype, init.argtypes = None, [ctypes.POINTER(t)]
+        init(self.buf)
+
+    def outer_step(self, r, y):
+        return self._outer(self.buf, r, y)
+
+    def inner_step(self, c, q, v):
+        return self._inner(self.buf, c, q, v)
+
+
+def _inputs(seed: int, n_outer: int, ratio: int) -> dict[str, list[float]]:
+    rnd = random.Random(seed)
+    return {"r": [rnd.choice([0.0, 1.0, -0.5]) + rnd.uniform(-0.1, 0.1) for _ in range(n_outer)],
+            "y": [rnd.uniform(-1.5, 1.5) for _ in range(n_outer)],
+            "q": [rnd.uniform(-1.5, 1.5) for _ in range(n_outer * ratio)],
+            "v": [rnd.uniform(-20.0, 20.0) for _ in range(n_outer * ratio)]}
+
+
+def _drive(ctrl, inp, ratio: int) -> dict[str, list[float]]:
+    """Chained as in use: each inner sample gets the controller's own last ``c``."""
+    cs, us = [], []
+    for k, (r, y) in enumerate(zip(inp["r"], inp["y"])):
+        c = ctrl.outer_step(r, y)
+        cs.append(c)
+        for j in range(ratio):
+            us.append(ctrl.inner_step(c, inp["q"][k * ratio + j], inp["v"][k * ratio + j]))
+    return {"c": cs, "u": us}
+
+
+# ================================================================ configuration
+def test_defaults_leave_the_configuration_data_unchanged():
+    cfg = load_config(VEL)
+    assert cfg.codegen.precision == "double" and cfg.codegen.realization == "direct"
+    assert "codegen" not in cfg.to_dict()
+    assert _cfg("vel", "float", "delta").to_dict()["codegen"] == {"precision": "float",
+                                                                   "realization": "delta"}
+
+
+@pytest.mark.parametrize("override, words", [
+    ("codegen.precision=single", ["codegen.precision = 'single'", "'double', 'float'"]),
+    ("codegen.realization=cascade", ["codegen.realization = 'cascade'", "'direct', 'delta'"]),
+    ("codegen.precision=32", ["codegen.precision = 32"]),
+    ("codegen.width=3", ["unknown key codegen.width", "precision, realization"]),
+])
+def test_bad_codegen_values_are_one_line_errors(override, words, tmp_path, capsys):
+    status = main(["generate", str(VEL), "--set", override, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and all(w in err for w in words), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_float_with_compensation_and_delta_with_a_command_limit_are_refused():
+    base = {"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176}, "design": {"loop": "velocity", "Pv": 50.975}}
+    with pytest.raises(ConfigError, match="precision = 'float' is not available with"):
+        config_from_dict({**base, "codegen": {"precision": "float"},
+                          "compensation": {"feedforward": "reference"}})
+    with pytest.raises(ConfigError, match="realization = 'delta' does not clamp"):
+        config_from_dict({**base, "codegen": {"realization": "delta"}, "limits": {"c_max": 2.0}})
+    # each alone is fine
+    config_from_dict({**base, "codegen": {"realization": "delta"}, "compensation": {"feedforward": "reference"}})
+    config_from_dict({**base, "codegen": {"precision": "float"}, "limits": {"c_max": 2.0}})
+
+
+# ================================================================ generated code
+@pytest.mark.skipif(GCC is None, reason="gcc is not installed")
+@pytest.mark.parametrize("d, p, r", [v for v in VARIANTS if v[1] == "float"])
+def test_float_c_is_float_throughout_and_matches_python_bit_for_bit(d, p, r, variants):
+    name = _name(d, p, r)
+    text = (variants / f"{name}.c").read_text() + (variants / f"{name}.h").read_text()
+    assert "double" not in text.split("*/", 1)[1]
+    py = _module(variants / f"{name}.py")
+    ratio = py.Controller.INNER_RATIO
+    lib = _c_lib(variants, name, p)          # compiled with -Wdouble-promotion -Wfloat-conversion -Werror
+    n_state = (variants / f"{name}.h").read_text().count("    float ")
+    inp = _inputs(len(name), 60, ratio)
+    got_c = _drive(_CController(lib, name, p, n_state), inp, ratio)
+    got_py = _drive(py.Controller(), inp, ratio)
+    assert got_c["c"] == got_py["c"] and got_c["u"] == got_py["u"]
+    assert all(f32(x) == x for x in got_py["u"])     # every output is a binary32 value
+
+
+@pytest.mark.parametrize("d", sorted(DESIGNS))
+def test_every_variant_realizes_the_design_law(d, variants):
+    """Delta and float variants against the default (double, direct) on the same inputs:
+    double delta agrees to 1e-9 normwise, float to 2e-5 normwise (relative)."""
+    ref_mod = _module(variants / f"{_name(d, 'double', 'direct')}.py")
+    ratio = ref_mod.Controller.INNER_RATIO
+    inp = _inputs(7, 60, ratio)
+    ref = _drive(ref_mod.Controller(), inp, ratio)
+    for dd, p, r in VARIANTS:
+        if dd != d:
+            continue
+        got = _drive(_module(variants / f"{_name(d, p, r)}.py").Controller(), inp, ratio)
+        tol = 1e-9 if p == "double" else 2e-5
+        for key in ("c", "u"):
+            a, b = np.array(got[key]), np.array(ref[key])
+            assert np.linalg.norm(a - b) <= tol * np.linalg.norm(b), (d, p, r, key)
+
+
+def test_delta_coefficients_do_not_cancel_where_the_direct_ones_do():
+    """At 2 kHz the direct form's N2 coefficients are ~1e3 and sum to a tenth of that
+    (a ratio > 10 of their magnitudes to the loop's DC gain from y); the delta form stores
+    that DC gain as its first coefficient, so float32 keeps it to half an ulp."""
+    cfg = load_config(POS, ["design.friction=omit", "design.sample_time=0.0005", "design.settling_time=0.1"])
+    dsg = design(cfg)
+    dc_gain = sum(dsg.N2)
+    assert sum(abs(x) for x in dsg.N2) > 10 * abs(dc_gain)
+    n2 = delta_coefficients(dsg.N1, dsg.N2, dsg.Dc)["n2"]
+    assert float(n2[0]) == pytest.approx(dc_gain, rel=1e-12)
+    direct_err = abs(sum(f32(x) for x in dsg.N2) - dc_gain) / abs(dc_gain)
+    delta_err = abs(f32(float(n2[0])) - dc_gain) / abs(dc_gain)
+    assert delta_err <= 2.0 ** -24 < direct_err
+    assert [float(x) for x in to_differences(dsg.N2)] == pytest.approx([float(x) for x in n2])
+
+
+# ================================================================ quantization report
+def test_manifest_records_the_quantization_of_every_controller(variants):
+    entries = json.loads((variants / cg.MANIFEST).read_text())["controllers"]
+    for name, entry in entries.items():
+        q = entry["quantization"]
+        assert set(q) == {"precision", "realization", "threshold", "poles", "max_pole_displacement",
+                          "max_pole_radius", "design_max_pole_radius", "stable"}
+        assert q["stable"] and q["threshold"] == THRESHOLD
+        assert name.endswith(f"_{q['precision']}_{q['realization']}")
+        if q["precision"] == "double" and q["realization"] == "direct":
+            assert q["max_pole_displacement"] == 0.0
+        elif q["precision"] == "float" and "_pp_" not in name:
+            assert q["max_pole_displacement"] > 0.0
+
+
+def test_a_stored_controller_that_destabilizes_the_loop_is_refused():
+    """A pole at z = 0.99999999 in double sits at z = 1 once the coefficient is float32."""
+    spec = {"N1": [1.0], "N2": [-0.99999999], "Dc": [1.0], "controller": "deadbeat", "T": 0.01}
+    assert quantization_report(spec, Np=[0.0, 1.0], Dp=[1.0])["stable"]
+    rep = quantization_report({**spec, "precision": "float", "realization": "direct"},
+                              Np=[0.0, 1.0], Dp=[1.0])
+    assert not rep["stable"] and rep["max_pole_radius"] == 1.0
+
+
+def test_the_cli_refuses_an_unstable_stored_controller_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    spec = {"N1": [1.0], "N2": [-0.99999999], "Dc": [1.0], "controller": "deadbeat", "T": 0.01,
+            "precision": "float", "realization": "direct"}
+    unstable = quantization_report(spec, Np=[0.0, 1.0], Dp=[1.0])
+    monkeypatch.setattr(cg, "quantization_report", lambda spec, Np, Dp: unstable)
+    out = tmp_path / "out"
+    status = main(["generate", str(VEL), "--set", "codegen.precision=float", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and "would make the closed loop unstable" in err
+    assert not out.exists()
+
+
+def test_the_cli_reports_and_warns_in_one_line_each(tmp_path, capsys):
+    status = main(["generate", str(POS), "--set", "design.friction=omit", "--set", "design.sample_time=0.001",
+                   "--set", "design.settling_time=0.1", "--set", "codegen.precision=float",
+                   "--out", str(tmp_path), "--name", "fast"])
+    cap = capsys.readouterr()
+    assert status == 0 and cap.out.splitlines() == [str(tmp_path / f) for f in ("fast.c", "fast.h", "fast.py")]
+    lines = cap.err.splitlines()
+    assert lines[0].startswith("quantization fast: float, direct: 5 closed-loop poles moved by at most ")
+    assert len(lines) == 2 and lines[1].startswith("warning: fast: float, direct") and "more than 0.01" in lines[1]
