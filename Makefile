@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 EXAMPLES = $(sort $(filter-out examples/generated.toml,$(wildcard examples/*.toml)))
 
-.PHONY: run test bench notebooks setup clean
+.PHONY: run test bench notebooks setup setup-arm-qemu clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +14,23 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test]"
 	touch $@
 
-setup: $(BIN)/.installed
+setup: $(BIN)/.installed setup-arm-qemu
+
+# The emulated Cortex-M4 target's tools (tests/codegen/test_cortex_m4.py, docs/embedded.md):
+# the Arm cross-compiler, newlib for it, and QEMU.  Installed with apt-get when missing and
+# we are root (as CI is); otherwise the missing packages are named.
+ARM_QEMU_TOOLS = arm-none-eabi-gcc qemu-system-arm
+ARM_QEMU_PACKAGES = gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+setup-arm-qemu:
+	@missing=""; for t in $(ARM_QEMU_TOOLS); do command -v $$t >/dev/null 2>&1 || missing="$$missing $$t"; done; \
+	[ -e /usr/lib/arm-none-eabi/newlib/thumb/v7e-m+fp/hard/librdimon.a ] || missing="$$missing newlib"; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y $(ARM_QEMU_PACKAGES); \
+	  else \
+	    echo "missing:$$missing; install as root: apt-get install $(ARM_QEMU_PACKAGES)"; \
+	  fi; \
+	fi
 
 run: setup
 	@for f in $(EXAMPLES); do \

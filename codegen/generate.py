@@ -185,7 +185,7 @@ def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
     would make the loop unstable is refused (:class:`~symdesign.errors.QuantizationError`,
     nothing written); a pole moved by more than the threshold gives a
     :class:`QuantizationWarning`.  The report goes into the manifest's entry (key
-    ``quantization``) and, when given, to ``on_report(name, report)``.
+    ``quantization``) and, once the files are written, to ``on_report(name, report)``.
 
     ``out_dir`` is created when missing (as ``mkdir -p``); a path that is a file is
     refused.  Returns the controller's files (not the manifest), sorted.
@@ -213,12 +213,12 @@ def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
     """
     files, spec, report = _render(cfg, name, languages)
     out = _out_folder(out_dir, files, create=True)
-    if on_report is not None:
-        on_report(name, report)
     with folder_lock(out):
         entries = _read_manifest(out)
         entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()}, report)
         written = write_files({**files, MANIFEST: _manifest_text(entries)}, out, last=MANIFEST)
+    if on_report is not None:
+        on_report(name, report)
     return [p for p in written if p.name != MANIFEST]
 
 
