@@ -24,6 +24,7 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 from fractions import Fraction
 from typing import Any
 
@@ -94,14 +95,21 @@ def closed_loop_poles(N2, Dc, Np, Dp, length: int | None = None) -> list[complex
 
 
 def _pair(design: list[complex], stored: list[complex]) -> float:
-    """The largest distance of a pairing of the two pole sets (the assignment of least total)."""
+    """The largest distance of the pairing of the two pole sets that makes it least.
+
+    Every pairing is tried up to 7 poles; beyond, each design pole (in order) takes the
+    nearest stored pole left.  (No SciPy: ``generate`` loads none.)
+    """
     if not design:
         return 0.0
-    import numpy as np
-    from scipy.optimize import linear_sum_assignment
-    cost = np.abs(np.subtract.outer(np.array(design), np.array(stored)))
-    rows, cols = linear_sum_assignment(cost)
-    return float(cost[rows, cols].max())
+    if len(design) <= 7:
+        return min(max(abs(a - b) for a, b in zip(design, perm))
+                   for perm in itertools.permutations(stored))
+    left, worst = list(stored), 0.0
+    for a in design:
+        i = min(range(len(left)), key=lambda j: abs(a - left[j]))
+        worst = max(worst, abs(a - left.pop(i)))
+    return worst
 
 
 def _sig(x: float) -> float:
