@@ -53,6 +53,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_startup.py
+	$(BIN)/python benchmarks/bench_cortex_m4.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis report
