@@ -93,8 +93,8 @@ def float_literal(x: float) -> str:
 def to_differences(p: list[float | Fraction]) -> list[Fraction]:
     """Coefficients ``n_j`` of ``p(q) = sum n_j (1 - q)^j`` (``p`` ascending in ``q``), exactly.
 
-    >>> [float(x) for x in to_differences([168.9, -221.6, 80.4])]
-    [27.700000000000003, 60.80000000000001, 80.4]
+    >>> [float(x) for x in to_differences([168.5, -221.5, 80.25])]
+    [27.25, 61.0, 80.25]
     """
     out = [Fraction(0)] * len(p)
     for i, pi in enumerate(p):          # q^i = (1 - w)^i = sum C(i, j) (-w)^j
