@@ -13,6 +13,7 @@ import json
 import random
 import shutil
 import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -262,3 +263,14 @@ def test_the_cli_reports_and_warns_in_one_line_each(tmp_path, capsys):
     lines = cap.err.splitlines()
     assert lines[0].startswith("quantization fast: float, direct: 5 closed-loop poles moved by at most ")
     assert len(lines) == 2 and lines[1].startswith("warning: fast: float, direct") and "more than 0.01" in lines[1]
+
+
+def test_variant_python_passes_ruff(variants):
+    """The float and delta modules, like the default ones, are clean for ruff's default rules."""
+    ruff = shutil.which("ruff", path=str(Path(sys.executable).parent)) or shutil.which("ruff")
+    assert ruff, "ruff is not installed (it is in the test extras: pip install -e '.[test]')"
+    files = sorted(variants.glob("*.py"))
+    assert len(files) == len(VARIANTS) + len(DESIGNS)
+    out = subprocess.run([ruff, "check", "--isolated", "--no-cache", *map(str, files)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stdout + out.stderr
