@@ -135,7 +135,10 @@ def quantization_report(spec: dict[str, Any], *, Np: list[float], Dp: list[float
         N2, Dc = eq["N2"], eq["Dc"]
         length = max(len(Dp) + len(Dc), len(Np) + len(N2)) - 1
         design = closed_loop_poles(spec["N2"], spec["Dc"], Np, Dp, length=length)
-        stored = closed_loop_poles(N2, Dc, Np, Dp, length=length)
+        same = ([Fraction(x) for x in spec["N2"]] == list(N2)
+                and [Fraction(x) for x in spec["Dc"]] == list(Dc))
+        # Stored exactly as designed (double, direct): the same poles, found once.
+        stored = design if same else closed_loop_poles(N2, Dc, Np, Dp, length=length)
     radius = max((abs(p) for p in stored), default=0.0)
     out.update({"poles": len(stored), "max_pole_displacement": _sig(_pair(design, stored)),
                 "max_pole_radius": _sig(radius),
