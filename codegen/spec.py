@@ -29,7 +29,8 @@ from symdesign.designs.inner_loop import INNER_METHOD
 from symdesign.errors import ConfigError
 from symdesign.symbolic.cache import source_hash
 
-__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec"]
+__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec",
+           "trajectory_spec"]
 
 
 #: What the inner loop of a ``friction = "lugre"`` design assumes (README, "Dynamic friction models").
@@ -78,7 +79,7 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
         "Pp": design.Pp,
         "u_max": cfg.limits.u_max,
         "c_max": cfg.limits.c_max,
-        "config": cfg.to_dict(),
+        "config": _design_config(cfg),
         "derivation_hash": source_hash(),
     }
     if cfg.design.design_model == "lugre":
@@ -89,6 +90,14 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
         spec["compensation"] = compensation_spec(cfg)
     json.dumps(spec, sort_keys=True, allow_nan=False)   # the seam is plain data, or fails here
     return spec
+
+
+def _design_config(cfg) -> dict[str, Any]:
+    """The configuration a controller is designed from: without ``[true_plant]``, which
+    only the simulators read (so a true plant never changes a generated file)."""
+    out = cfg.to_dict()
+    out.pop("true_plant", None)
+    return out
 
 
 def spec_hash(spec: dict[str, Any]) -> str:
@@ -120,8 +129,40 @@ def compensation_spec(cfg) -> dict[str, Any]:
                            "lam": d.lam, "deadzone": comp.deadzone, "obs_beta": None,
                            "obs_gain": None, "gamma": comp.adaptation_gain,
                            "observer_bandwidth": comp.observer_bandwidth}
+    if comp.feedforward == "trajectory":
+        # Only for this feedforward, so the specs of the others are unchanged.
+        out["trajectory"] = trajectory_spec(cfg)
     if comp.estimator == "observer":
         beta = -math.expm1(-comp.observer_bandwidth * Ti)
         out["obs_beta"] = beta
         out["obs_gain"] = beta * p.J / Ti
     return out
+
+
+def trajectory_spec(cfg) -> dict[str, Any]:
+    """The reference velocity ``v_ref(t) = amplitude * form(omega t)`` of the trajectory
+    feedforward: ``r`` in the velocity loop, ``dr/dt`` in the position loop.
+
+    ``form`` is ``"constant"`` (``v_ref = amplitude``), ``"ramp"`` (``amplitude t``),
+    ``"sin"`` or ``"cos"``; ``lead`` is in inner samples.  A position step's ``dr/dt``
+    is zero after ``t = 0``: ``amplitude`` 0.
+
+    Examples
+    --------
+    >>> from symdesign.config import config_from_dict
+    >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+    ...     "design": {"loop": "position"}, "reference": {"kind": "sine", "amplitude": 3.0},
+    ...     "compensation": {"feedforward": "trajectory", "lead": 2}})
+    >>> trajectory_spec(cfg)
+    {'form': 'cos', 'amplitude': 6.0, 'omega': 2.0, 'lead': 2}
+    """
+    ref, loop = cfg.reference, cfg.design.loop
+    A, w = ref.amplitude, ref.omega
+    if loop == "velocity":
+        form, amp = {"step": ("constant", A), "ramp": ("ramp", A), "sine": ("sin", A)}[ref.kind]
+    else:
+        form, amp = {"step": ("constant", 0.0), "ramp": ("constant", A),
+                     "sine": ("cos", A * w)}[ref.kind]
+    return {"form": form, "amplitude": float(amp), "omega": float(w),
+            "lead": int(cfg.compensation.lead or 0)}
+

@@ -34,6 +34,13 @@ def metrics_table(rows: dict[str, dict[str, Any]]) -> str:
 
 
 def plant_label(cfg) -> str:
-    """``", lugre plant"`` for a dynamic-friction true plant; nothing for Coulomb."""
-    law = cfg.plant.friction_law
-    return "" if law == "coulomb" else f", {law} plant"
+    """``", lugre plant"`` for a dynamic-friction true plant; nothing for Coulomb; with a
+    ``[true_plant]``, the keys it sets apart from the design's ``[plant]``."""
+    plant = cfg.simulated_plant
+    law = plant.friction_law
+    out = "" if law == "coulomb" else f", {law} plant"
+    if cfg.true_plant is not None:
+        diff = [f"{k}={getattr(plant, k):g}" for k in ("J", "Fc", "Fv", "Fs", "vs", "sigma0", "sigma1")
+                if getattr(plant, k) is not None and getattr(plant, k) != getattr(cfg.plant, k)]
+        out += ", true plant " + (" ".join(diff) if diff else "= design's")
+    return out

@@ -18,7 +18,7 @@ from symdesign.cli.format import metrics_table, plant_label
 from symdesign.errors import SymdesignError
 from symdesign.jsonsafe import json_safe
 
-__all__ = ["add_parsers", "COMMANDS", "scenario_of", "check_outputs"]
+__all__ = ["add_parsers", "COMMANDS", "scenario_of", "check_outputs", "true_plant_of"]
 
 
 def add_parsers(sub) -> None:
@@ -28,6 +28,10 @@ def add_parsers(sub) -> None:
     add_scenario_flags(sm)
     sm.add_argument("--json", action="store_true", help="print the metrics as JSON")
     sm.add_argument("--trace", metavar="FILE.csv", help="write t,r,y,c,u,q,v at each sample kT")
+    sm.add_argument("--trace-every", choices=("outer", "inner"), default="outer",
+                    help="trace rows at each outer sample kT (default) or at each inner sample "
+                         "jTi, where a digital inner loop's u is held (what 'symdesign identify' "
+                         "assumes)")
     sm.add_argument("--plot", metavar="FILE.png", help="plot response and error (.png, .pdf or .svg)")
     cp = sub.add_parser("compare", help="the four cases of the thesis in one figure and table")
     add_config_args(cp)
@@ -98,8 +102,11 @@ def _cmd_simulate(args) -> int:
     else:
         tr = _baseline_runs(cfg, sc, (args.controller,))[args.controller]
     m = metrics(tr, reference_kind=cfg.reference.kind)
+    if cfg.true_plant is not None:
+        # Which true plant ran: only with [true_plant], so default outputs are unchanged.
+        m = {**m, "true_plant": true_plant_of(cfg)}
     if args.trace is not None:
-        _write_trace(args.trace, tr)
+        _write_trace(args.trace, tr, cfg, every=args.trace_every)
     if args.plot is not None:
         from symdesign.sim.plots import plot_response
         what = (f"{cfg.design.design_model}, {cfg.design.controller}" if args.controller == "generated"
@@ -110,6 +117,8 @@ def _cmd_simulate(args) -> int:
         print(json.dumps(json_safe(m), indent=2, sort_keys=True))
     else:
         print(metrics_table({"value": m}))
+        if cfg.true_plant is not None:
+            print(f"{'true_plant':<20}" + " ".join(f"{k}={v}" for k, v in m["true_plant"].items()))
     return EXIT_OK
 
 
@@ -124,16 +133,27 @@ def _check_outputs(args) -> None:
         check_plot_path(args.plot)
 
 
-def _write_trace(path: str, tr) -> None:
+def true_plant_of(cfg) -> dict[str, Any]:
+    """The simulated plant's keys (``[plant]`` overridden by ``[true_plant]``), ``None`` left out."""
+    from dataclasses import asdict
+    return {k: v for k, v in asdict(cfg.simulated_plant).items() if v is not None}
+
+
+def _write_trace(path: str, tr, cfg=None, *, every: str = "outer") -> None:
     import csv
     import io
 
     from symdesign.fileio import write_text
     from symdesign.sim.trajectory import TRACE_HEADER
     buf = io.StringIO()
+    if cfg is not None and cfg.true_plant is not None:
+        # A comment line before the header: which true plant ran (only with [true_plant]).
+        buf.write("# true_plant: " + " ".join(f"{k}={v}" for k, v in true_plant_of(cfg).items())
+                  + "\n")
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(TRACE_HEADER)
-    for row in tr.trace_rows():
+    rows = tr.trace_rows() if every == "outer" else tr.inner_trace_rows(cfg.design.inner_ratio)
+    for row in rows:
         w.writerow([repr(x) for x in row])
     write_text(path, buf.getvalue(), what="trace")
 

@@ -50,6 +50,7 @@ from symdesign.config.vocabulary import (
     LUGRE_VELOCITY_LOOP,
     MAX_DIOPHANTINE_DEGREE,
     MAX_EXTRA_DEGREE_DEFAULT,
+    MAX_FF_LEAD,
     MAX_INNER_RATIO,
     METHODS,
     OBSERVER_BANDWIDTH_DEFAULT,
@@ -188,32 +189,50 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
     reference = _reference(raw["reference"])
     limits = _limits(raw["limits"])
     compensation = _compensation(raw["compensation"], design)
+    true_plant = _true_plant(raw["plant"], raw["true_plant"]) if "true_plant" in data else None
     return Config(plant=plant, design=design, reference=reference, limits=limits,
-                  compensation=compensation)
+                  compensation=compensation, true_plant=true_plant)
 
 
-def _plant(values: dict[str, Any], friction: Any = None) -> Plant:
+def _true_plant(plant: dict[str, Any], values: dict[str, Any]) -> Plant:
+    """``[plant]`` overridden by ``[true_plant]``: the plant the simulators run.
+
+    ``J``, ``Fc``, ``Fv`` come from ``[true_plant]`` where given, else from ``[plant]``;
+    so do the dynamic-friction keys the true plant's ``model`` uses (a key of ``[plant]``
+    that model does not use, such as the design model's ``sigma0``, is not inherited).
+    Errors name ``true_plant.KEY``.
+    """
+    model = values.get("model", plant.get("model", "coulomb"))
+    uses = PLANT_MODEL_KEYS.get(model, ()) if isinstance(model, str) else ()
+    merged = {k: v for k, v in plant.items() if k in ("J", "Fc", "Fv") or k in uses}
+    merged.update(values)
+    merged["model"] = model
+    return _plant(merged, None, table="true_plant")
+
+
+def _plant(values: dict[str, Any], friction: Any = None, *, table: str = "plant") -> Plant:
     for key in ("J", "Fc", "Fv"):
         if key not in values:
-            raise ConfigError(f"plant.{key} is missing; [plant] needs J (> 0), Fc (>= 0) and Fv (>= 0)")
-    J = positive("plant", "J", values["J"], " (the inertia)")
+            raise ConfigError(f"{table}.{key} is missing; [{table}] needs J (> 0), Fc (>= 0) and Fv (>= 0)")
+    J = positive(table, "J", values["J"], " (the inertia)")
     out = {"J": J}
     for key in ("Fc", "Fv"):
-        v = number("plant", key, values[key])
+        v = number(table, key, values[key])
         if v < 0:
-            raise ParameterError(f"plant.{key} = {values[key]!r} is negative; friction must be >= 0")
+            raise ParameterError(f"{table}.{key} = {values[key]!r} is negative; friction must be >= 0")
         out[key] = v
-    out.update(_plant_model(values, out["Fc"], friction))
+    out.update(_plant_model(values, out["Fc"], friction, table=table))
     return Plant(**out)
 
 
-def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None) -> dict[str, Any]:
+def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None, *,
+                 table: str = "plant") -> dict[str, Any]:
     """``model`` and the dynamic-friction keys it needs (``PLANT_MODEL_KEYS``), checked.
 
     A key is required, and allowed, when the true plant (``model``) or the design model
     (``[design] friction``, ``DESIGN_MODEL_KEYS``) uses it.
     """
-    model = choice("plant", "model", values.get("model", "coulomb"), PLANT_MODELS)
+    model = choice(table, "model", values.get("model", "coulomb"), PLANT_MODELS)
     design_keys = DESIGN_MODEL_KEYS.get(friction, ()) if isinstance(friction, str) else ()
     needed = PLANT_MODEL_KEYS[model] + tuple(k for k in design_keys
                                               if k not in PLANT_MODEL_KEYS[model])
@@ -223,39 +242,39 @@ def _plant_model(values: dict[str, Any], Fc: float, friction: Any = None) -> dic
     out: dict[str, Any] = {"model": model}
     for key in ("Fs", "vs", "sigma0", "sigma1"):
         if key in values and key not in needed:
-            raise ConfigError(f"plant.{key} is not used by plant.model = {model!r}, which uses "
+            raise ConfigError(f"{table}.{key} is not used by {table}.model = {model!r}, which uses "
                               f"{uses}; leave it out or choose a model that uses it")
     for key in needed:
         if key not in values:
             if key in PLANT_MODEL_KEYS[model]:
-                who, keys = f"plant.model = {model!r}", PLANT_MODEL_KEYS[model]
+                who, keys = f"{table}.model = {model!r}", PLANT_MODEL_KEYS[model]
             else:
                 who, keys = f"design.friction = {friction!r} (the design model)", design_keys
-            raise ConfigError(f"plant.{key} is missing; {who} needs {', '.join(keys)}")
+            raise ConfigError(f"{table}.{key} is missing; {who} needs {', '.join(keys)}")
     if "Fs" in values:
-        Fs = number("plant", "Fs", values["Fs"])
+        Fs = number(table, "Fs", values["Fs"])
         if Fs < Fc:
-            raise ParameterError(f"static friction below Coulomb friction: plant.Fs = {values['Fs']!r} "
-                                 f"< plant.Fc = {Fc!r}; give Fs >= Fc")
+            raise ParameterError(f"static friction below Coulomb friction: {table}.Fs = {values['Fs']!r} "
+                                 f"< {table}.Fc = {Fc!r}; give Fs >= Fc")
         out["Fs"] = Fs
     if "vs" in values:
-        out["vs"] = positive("plant", "vs", values["vs"], " (the Stribeck velocity)")
+        out["vs"] = positive(table, "vs", values["vs"], " (the Stribeck velocity)")
     if "sigma0" in values:
-        out["sigma0"] = positive("plant", "sigma0", values["sigma0"], " (the bristle stiffness)")
+        out["sigma0"] = positive(table, "sigma0", values["sigma0"], " (the bristle stiffness)")
     if "sigma1" in values:
-        s1 = number("plant", "sigma1", values["sigma1"])
+        s1 = number(table, "sigma1", values["sigma1"])
         if s1 < 0:
-            raise ParameterError(f"plant.sigma1 = {values['sigma1']!r} is negative; the bristle "
+            raise ParameterError(f"{table}.sigma1 = {values['sigma1']!r} is negative; the bristle "
                                  "damping must be >= 0")
         out["sigma1"] = s1
     if model == "dahl" and Fc <= 0:
-        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'dahl' "
+        raise ParameterError(f"{table}.Fc = {Fc!r} must be > 0 with {table}.model = 'dahl' "
                              "(the Dahl model divides by Fc)")
     if friction == "lugre" and Fc <= 0:
-        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with design.friction = 'lugre' (the "
+        raise ParameterError(f"{table}.Fc = {Fc!r} must be > 0 with design.friction = 'lugre' (the "
                              "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")
     if model == "lugre" and Fc <= 0:
-        raise ParameterError(f"plant.Fc = {Fc!r} must be > 0 with plant.model = 'lugre' (the "
+        raise ParameterError(f"{table}.Fc = {Fc!r} must be > 0 with {table}.model = 'lugre' (the "
                              "bristle law divides by Fc + (Fs - Fc) exp(-(v/vs)^2), which tends to Fc)")
     return out
 
@@ -377,7 +396,7 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
                               f"set {needs}")
 
     if ff == "none":
-        unused("shape", "compensation.feedforward = 'reference' or 'measured'")
+        unused("shape", "compensation.feedforward = 'reference', 'measured' or 'trajectory'")
     else:
         out["shape"] = choice("compensation", "shape", values.get("shape", "sgn"), FF_SHAPES)
         if out["shape"] == "tanh" and design.lam <= 0:
@@ -394,6 +413,15 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
         out["deadzone"] = dz
     else:
         unused("deadzone", "compensation.feedforward = 'measured'")
+    if ff == "trajectory":
+        lead = values.get("lead", 0)
+        if isinstance(lead, bool) or not isinstance(lead, int) or not 0 <= lead <= MAX_FF_LEAD:
+            raise ConfigError(f"compensation.lead = {shown(lead)} must be a whole number of inner "
+                              f"samples from 0 to {MAX_FF_LEAD} (how far ahead the feedforward reads "
+                              "the reference velocity; default 0)")
+        out["lead"] = lead
+    else:
+        unused("lead", "compensation.feedforward = 'trajectory'")
     nyquist = math.pi / design.inner_period
     if est == "observer":
         bw = number("compensation", "observer_bandwidth",
@@ -409,7 +437,7 @@ def _compensation(values: dict[str, Any], design: DesignOptions) -> Compensation
         if ff == "none":
             raise ConfigError("compensation.estimator = 'adaptive' adapts the feedforward's Coulomb "
                               "estimate, but compensation.feedforward = 'none'; set it to "
-                              "'reference' or 'measured'")
+                              "'reference', 'measured' or 'trajectory'")
         out["adaptation_gain"] = positive(
             "compensation", "adaptation_gain", values.get("adaptation_gain", ADAPTATION_GAIN_DEFAULT),
             " (the adaptive estimate's rate, 1/s)")

@@ -164,6 +164,32 @@ class Config:
     reference: Reference = field(default_factory=Reference)
     limits: Limits = field(default_factory=Limits)
     compensation: Compensation = field(default_factory=lambda: Compensation())
+    #: The simulated plant when it differs from the design's (``[true_plant]``: the keys of
+    #: ``[plant]`` it overrides, merged and validated); ``None``: the plant is ``[plant]``.
+    true_plant: Plant | None = None
+
+    @property
+    def simulated_plant(self) -> Plant:
+        """The plant every simulation runs: ``[plant]`` overridden by ``[true_plant]``.
+
+        The design (closed forms, twin, generated code) always uses :attr:`plant`.
+
+        Examples
+        --------
+        >>> from symdesign.config import config_from_dict
+        >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+        ...                         "design": {"loop": "velocity"}, "true_plant": {"Fc": 0.224}})
+        >>> cfg.plant.Fc, cfg.simulated_plant.Fc, cfg.simulated_plant.J
+        (0.28, 0.224, 0.0023)
+        """
+        return self.plant if self.true_plant is None else self.true_plant
+
+    def simulated(self) -> Config:
+        """The configuration a simulator reads: :attr:`plant` replaced by the true plant
+        (``true_plant`` then ``None``); ``self`` when there is no ``[true_plant]``."""
+        if self.true_plant is None:
+            return self
+        return replace(self, plant=self.true_plant, true_plant=None)
 
     def structure(self) -> Structure:
         """The structural choices that key the symbolic derivation."""
@@ -212,6 +238,9 @@ class Config:
         if self.compensation.enabled:
             # Left out when off, so specs of uncompensated designs stay byte-identical.
             out["compensation"] = clean(self.compensation)
+        if self.true_plant is not None:
+            # Only when given, so specs, manifests and sweep hashes without it are unchanged.
+            out["true_plant"] = clean(self.true_plant)
         return out
 
     def with_gains(self, *, Pv: float | None = None, Pp: float | None = None) -> Config:
@@ -243,8 +272,11 @@ class Compensation:
     """Friction compensation added to the generated inner loop (README, "Friction compensation").
 
     ``feedforward`` adds ``Fc_hat shape(x)`` to the motor force, with ``x`` the inner
-    loop's velocity demand ``rv`` (``"reference"``) or the measured ``v``
-    (``"measured"``, zero while ``|v| < deadzone``).  ``estimator = "observer"`` adds the
+    loop's velocity demand ``rv`` (``"reference"``), the measured ``v``
+    (``"measured"``, zero while ``|v| < deadzone``) or the reference trajectory's own
+    velocity ``v_ref(t + lead Ti)`` (``"trajectory"``: ``r`` in the velocity loop,
+    ``dr/dt`` in the position loop, from the reference's closed form; ``lead`` inner
+    samples ahead, default 0).  ``estimator = "observer"`` adds the
     estimate ``d_hat`` of a disturbance observer of bandwidth ``observer_bandwidth``
     (rad/s); ``"adaptive"`` adapts ``Fc_hat`` from the design's ``Fc`` with the gain
     ``adaptation_gain``.  All off by default: the design and its generated files are
@@ -262,6 +294,8 @@ class Compensation:
     estimator: str = "none"
     observer_bandwidth: float | None = None
     adaptation_gain: float | None = None
+    #: ``feedforward = "trajectory"`` only: inner samples the reference velocity is read ahead.
+    lead: int | None = None
 
     @property
     def enabled(self) -> bool:
@@ -271,7 +305,7 @@ class Compensation:
 
 #: The TOML tables and the dataclass each one fills.
 TABLES: dict[str, type] = {"plant": Plant, "design": DesignOptions, "reference": Reference,
-                           "limits": Limits, "compensation": Compensation}
+                           "limits": Limits, "compensation": Compensation, "true_plant": Plant}
 #: The keys each table accepts.
 VALID_KEYS: dict[str, tuple[str, ...]] = {
     name: tuple(f.name for f in cls.__dataclass_fields__.values()) for name, cls in TABLES.items()

@@ -38,6 +38,7 @@ __all__ = [
     "LUGRE_VELOCITY_LOOP",
     "FEEDFORWARDS",
     "FF_SHAPES",
+    "MAX_FF_LEAD",
     "ESTIMATORS",
     "OBSERVER_BANDWIDTH_DEFAULT",
     "ADAPTATION_GAIN_DEFAULT",
@@ -81,9 +82,13 @@ LUGRE_VELOCITY_LOOP = (
     "so the closed loop keeps a pole at s = 0 for every gain; use design.loop = 'position', "
     "or design.friction = 'tanh' or 'omit'")
 
-#: ``[compensation] feedforward``: no feedforward, from the inner loop's velocity demand, or
-#: from the measured velocity (zero inside a deadzone).
-FEEDFORWARDS = ("none", "reference", "measured")
+#: ``[compensation] feedforward``: no feedforward, from the inner loop's velocity demand,
+#: from the measured velocity (zero inside a deadzone), or from the reference trajectory's
+#: own velocity (``r`` in the velocity loop, ``dr/dt`` in the position loop, optionally
+#: ``lead`` inner samples ahead).
+FEEDFORWARDS = ("none", "reference", "measured", "trajectory")
+#: The largest ``[compensation] lead`` (inner samples the trajectory feedforward looks ahead).
+MAX_FF_LEAD = 10_000
 #: ``[compensation] shape`` of the feedforward: ``sgn(x)`` or ``tanh(lam x)`` (the design's lam).
 FF_SHAPES = ("sgn", "tanh")
 #: ``[compensation] estimator``: none, a disturbance observer, or an adaptive Coulomb estimate.

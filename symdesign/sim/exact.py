@@ -104,7 +104,9 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
         The continuous inner loop's gains; default: the controller's own
         (:meth:`Gains.of`).
 
-    The friction law ``cfg.plant.friction_law`` (``[plant] model``) ``"coulomb"`` is
+    The simulated plant is ``cfg.simulated_plant``: ``[plant]`` overridden by
+    ``[true_plant]`` when the configuration has one (the controller is designed on
+    ``[plant]``).  Its friction law (``model``) ``"coulomb"`` is
     simulated here, exactly (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
     :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
 
@@ -118,6 +120,7 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
         a controller made for ``cfg``.
     """
     scenario = Scenario() if scenario is None else scenario
+    cfg = cfg.simulated()                      # [plant] overridden by [true_plant]
     check_work(cfg.design.sample_time, cfg.design.inner_ratio, scenario.duration)
     if cfg.plant.friction_law != "coulomb":    # Stribeck, Dahl, LuGre: nonlinear ODE path
         return simulate_dynamic(cfg, controller, scenario, gains=gains)
@@ -146,6 +149,7 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
         is out of bounds, or the controller is not one made for ``cfg``.
     """
     scenario = Scenario() if scenario is None else scenario
+    cfg = cfg.simulated()
     if cfg.plant.friction_law != "coulomb":
         raise SimulationError(f"plant.model = {cfg.plant.friction_law!r} is not simulated here; "
                               "use symdesign.sim.exact.simulate")

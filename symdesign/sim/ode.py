@@ -160,6 +160,7 @@ def simulate_dynamic(cfg: Config, controller: Controller, scenario: Scenario | N
         float overflow), or the duration is out of bounds.
     """
     scenario = Scenario() if scenario is None else scenario
+    cfg = cfg.simulated()                      # [plant] overridden by [true_plant]
     if cfg.plant.friction_law not in ("stribeck", "dahl", "lugre"):
         raise SimulationError(f"plant.model = {cfg.plant.friction_law!r} is not simulated here; "
                               "use symdesign.sim.exact.simulate")

@@ -83,7 +83,7 @@ def simulate_design(loop: str, design: str, fc_factor: float = 1.0, *, root: str
     from symdesign.sim.loader import generated_controller
     cfg = design_config(loop, design, root=root)
     ctl = pid_controller(cfg, design) if design in BASELINES else generated_controller(cfg)
-    true = replace(cfg, plant=replace(cfg.plant, Fc=cfg.plant.Fc * fc_factor))
+    true = replace(cfg, true_plant=replace(cfg.simulated_plant, Fc=cfg.plant.Fc * fc_factor))
     return simulate(true, ctl, Scenario(duration=duration, inner="digital"))
 
 

@@ -65,7 +65,8 @@ _PERCENT = re.compile(r"(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%")
 
 
 def parse_vary(text: str, cfg: Config) -> Vary:
-    """Parse ``NAME=±P%`` (also ``NAME=+-P%``) or ``NAME=LO:HI`` against ``cfg``'s nominal values.
+    """Parse ``NAME=±P%`` (also ``NAME=+-P%``) or ``NAME=LO:HI`` against ``cfg``'s nominal values
+    (those of the true plant, ``cfg.simulated_plant``: ``[plant]`` overridden by ``[true_plant]``).
 
     ``±P%`` is the range ``nominal (1 ± P/100)``.  The range must keep the parameter
     physical: ``J > 0``, ``Fc >= 0``, ``Fv >= 0``.
@@ -88,7 +89,8 @@ def parse_vary(text: str, cfg: Config) -> Vary:
                               + ", ".join(VARY_NAMES))
         raise ConfigError(f"--vary {text!r}: unknown parameter {name!r}; valid names are "
                           + ", ".join(VARY_NAMES))
-    nominal = float(getattr(cfg.plant, name))
+    # The perturbations apply on top of the true plant ([plant] overridden by [true_plant]).
+    nominal = float(getattr(cfg.simulated_plant, name))
     m = _PERCENT.fullmatch(rng)
     try:
         if m:

@@ -59,9 +59,10 @@ def simulate_chunk(task: dict[str, Any]) -> list[tuple]:
     ctl = _controller_class(task["source"])()
     rows = []
     for i, vals in zip(task["indices"], task["values"]):
-        plant = replace(cfg.plant, **dict(zip(task["names"], vals)))
+        # On top of the true plant: [plant] overridden by [true_plant].
+        plant = replace(cfg.simulated_plant, **dict(zip(task["names"], vals)))
         try:
-            m = metrics(simulate(replace(cfg, plant=plant), ctl, scenario),
+            m = metrics(simulate(replace(cfg, true_plant=plant), ctl, scenario),
                         reference_kind=cfg.reference.kind)
             err = ""
         except SimulationError as exc:
