@@ -116,12 +116,15 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
 #           only while slipping one way over the last Ti (sgn v1 = sgn v = sv != 0): the
 #           adaptive Coulomb estimate Fc + dfc follows the friction force the velocity
 #           model J v' = u - Fv v - Fc sgn(v) implies, at the rate gamma (1/s)
-#   s_ff  = sgn(x) or tanh(lam x), x = rv ("reference") or v ("measured": 0 while |v| < deadzone)
+#   s_ff  = sgn(x) or tanh(lam x), x = rv ("reference"), v ("measured": 0 while |v| < deadzone)
+#           or v_ref ("trajectory": the reference's velocity at (n + lead) Ti, n the inner
+#           samples since reset; r in the velocity loop, dr/dt in the position loop)
 #   d_hat = p - obs_gain v                                (disturbance observer)
 #   u*   += (Fc + dfc) s_ff + d_hat                       (dfc = 0 unless adaptive)
 #   p    += obs_beta (u - Fv v - d_hat)                   (observer, from the applied u)
 #   v1, u1 = v, u                                         (adaptive: the last v and applied u)
-# The states dfc (the estimate's deviation from the design's Fc), v1, u1 and p start at zero.
+#   n    += 1                                             (trajectory: the inner-sample counter)
+# The states dfc (the estimate's deviation from the design's Fc), v1, u1, p and n start at zero.
 
 def compensation_constants(spec: dict[str, Any]) -> list[tuple[str, str]]:
     """``(name, value)`` of the compensation's constants; none without compensation."""
@@ -135,6 +138,13 @@ def compensation_constants(spec: dict[str, Any]) -> list[tuple[str, str]]:
             out.append(("lam", number(comp["lam"])))
         if comp["feedforward"] == "measured":
             out.append(("deadzone", number(comp["deadzone"])))
+    if comp["feedforward"] == "trajectory":
+        tr = comp["trajectory"]
+        out.append(("ff_A", number(tr["amplitude"])))
+        if tr["form"] in ("sin", "cos"):
+            out.append(("ff_omega", number(tr["omega"])))
+        if tr["form"] != "constant":
+            out.append(("ff_lead", number(tr["lead"])))
     if comp["estimator"] == "adaptive":
         out += [("gamma", number(comp["gamma"])), ("Fv_half", number(comp["Fv"] / 2.0)),
                 ("J_Ti", number(comp["J"] / comp["Ti"]))]
@@ -150,7 +160,29 @@ def compensation_fields(spec: dict[str, Any]) -> list[str]:
     if comp is None:
         return []
     return (["dfc", "v1", "u1"] if comp["estimator"] == "adaptive" else []) + (
-        ["p"] if comp["estimator"] == "observer" else [])
+        ["p"] if comp["estimator"] == "observer" else []) + (
+        ["n"] if _counts_samples(comp) else [])
+
+
+def _counts_samples(comp: dict[str, Any]) -> bool:
+    """Whether the trajectory feedforward needs the time: the inner-sample counter ``n``."""
+    return comp["feedforward"] == "trajectory" and comp["trajectory"]["form"] != "constant"
+
+
+def _trajectory_velocity(comp: dict[str, Any], pr) -> str:
+    """``v_ref`` at the inner sample's time ``(n + lead) Ti`` as code (README, "Friction
+    compensation"): ``ff_A``, ``ff_A t``, ``ff_A sin(ff_omega t)`` or ``ff_A cos(ff_omega t)``."""
+    sym = sp.Symbol
+    tr = comp["trajectory"]
+    amp = sym(pr.const("ff_A"))
+    if tr["form"] == "constant":
+        return pr.code(amp)
+    t = sym(pr.const("Ti")) * (sym(pr.state("n")) + sym(pr.const("ff_lead")))
+    if tr["form"] == "ramp":
+        return pr.code(amp * t)
+    arg = pr.code(sym(pr.const("ff_omega")) * t)
+    call = f"math.{tr['form']}({arg})" if pr.language == "python" else f"{tr['form']}({arg})"
+    return f"{pr.code(amp)}*{call}"
 
 
 def _compensation_force(comp: dict[str, Any], pr) -> sp.Expr:
@@ -186,10 +218,15 @@ def compensation_terms(spec: dict[str, Any], lang: str) -> dict[str, str | None]
     sym = sp.Symbol
     const, state = pr.const, pr.state
     out: dict[str, str | None] = {"s_ff": None, "d_hat": None, "dfc": None, "p": None,
-                                  "dfc_floor": None, "slipping": None, "sv": None}
+                                  "dfc_floor": None, "slipping": None, "sv": None,
+                                  "v_ref": None, "n_step": None}
     ff = comp["feedforward"]
+    if ff == "trajectory":
+        out["v_ref"] = _trajectory_velocity(comp, pr)
+        if _counts_samples(comp):
+            out["n_step"] = state("n")
     if ff != "none":
-        x = "rv" if ff == "reference" else "v"
+        x = {"reference": "rv", "measured": "v", "trajectory": "v_ref"}[ff]
         if comp["shape"] == "tanh":
             shape = pr.tanh(pr.code(sym(const("lam")) * sym(x)))
         else:

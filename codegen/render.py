@@ -120,11 +120,17 @@ def _compensation_context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         return {"comp": None, "comp_doc": None, "needs_math": False}
     parts = []
     if comp["feedforward"] != "none":
-        x = "rv" if comp["feedforward"] == "reference" else "v"
+        x = {"reference": "rv", "measured": "v", "trajectory": "v_ref"}[comp["feedforward"]]
         shape = f"sgn({x})" if comp["shape"] == "sgn" else f"tanh(lam {x})"
         fc = "(Fc + dfc)" if comp["estimator"] == "adaptive" else "Fc"
         dz = (f", 0 while |v| < deadzone = {comp['deadzone']!r}"
               if comp["feedforward"] == "measured" else "")
+        if comp["feedforward"] == "trajectory":
+            tr = comp["trajectory"]
+            form = {"constant": "ff_A", "ramp": "ff_A t", "sin": "ff_A sin(ff_omega t)",
+                    "cos": "ff_A cos(ff_omega t)"}[tr["form"]]
+            dz = (f", v_ref = {form} the reference's velocity at t = (n + {tr['lead']}) Ti, "
+                  "n the inner samples since reset")
         parts.append(f"u* += {fc} {shape} ({comp['feedforward']} feedforward{dz})")
     if comp["estimator"] == "adaptive":
         parts.append("adaptive Coulomb estimate Fc + dfc: while slipping one way, dfc += Ti gamma "
@@ -135,7 +141,8 @@ def _compensation_context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
                      f"(disturbance observer of J v' = u - Fv v - d, bandwidth "
                      f"{comp['observer_bandwidth']!r} rad/s)")
     return {"comp": printed_terms(spec, lang)["comp"], "comp_doc": "; ".join(parts),
-            "needs_math": comp["feedforward"] != "none" and comp["shape"] == "tanh"}
+            "needs_math": (comp["feedforward"] != "none" and comp["shape"] == "tanh")
+            or (comp["feedforward"] == "trajectory" and comp["trajectory"]["form"] in ("sin", "cos"))}
 
 
 def render_files(spec: dict[str, Any], *, languages: Iterable[str] = ("python", "c")

@@ -6,10 +6,11 @@ Run from the repository root::
 
 It simulates the thesis's sinusoid tracking scenarios (both loops, 3 sin(2t), 4 s, no
 disturbance, digital inner loop) for the four cases, cases 1 and 3 with friction
-feedforward, a disturbance observer and an adaptive Coulomb estimate, and the PID
-baselines, each on the true plant with Fc equal to the design's, -20 % and +20 % (the
-design keeps the nominal Fc), and prints ``reversal_error`` as a Markdown table.  The
-72 simulations run in two processes.
+feedforward, a disturbance observer and an adaptive Coulomb estimate, case 3 with the
+trajectory feedforward (alone, adaptive, with the observer), and the PID baselines, each
+on the true plant with Fc equal to the design's, -20 % and +20 % (the design keeps the
+nominal Fc), and prints ``reversal_error`` as a Markdown table.  The 90 simulations run
+in two processes.
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ from symdesign.errors import ConfigError
 from symdesign.sim.trajectory import Trajectory
 from symdesign.studies.chapter3 import BASE_CONFIGS, CASE_OVERRIDES, LOOPS, REFERENCE_OVERRIDES, base_config
 
-__all__ = ["DESIGNS", "BASELINES", "COMPENSATIONS", "FC_FACTORS", "DURATION", "ReversalRun",
+__all__ = ["DESIGNS", "BASELINES", "COMPENSATIONS", "TRAJECTORY_COMPENSATIONS", "RECOMMENDED", "FC_FACTORS", "DURATION", "ReversalRun",
            "ReversalStudy", "design_config", "simulate_design", "reversal_study"]
 
 #: The compensations of the study, as ``--set`` overrides (the tuning keys keep their
@@ -48,6 +48,18 @@ COMPENSATIONS = {
 #: reference itself) and deadbeat (case 3); both use the design model without Coulomb
 #: friction, which the compensation then supplies.
 COMPENSATED_CASES = (1, 3)
+#: The trajectory feedforward (``Fc_hat sgn(v_ref)``, the reference motion's own velocity),
+#: alone and with each estimator; added to deadbeat (case 3), whose command leads the
+#: motion, so that a feedforward from the command reverses early.
+TRAJECTORY_COMPENSATIONS = {
+    "trajectory": ("compensation.feedforward=trajectory",),
+    "trajectory + adaptive": ("compensation.feedforward=trajectory", "compensation.estimator=adaptive"),
+    "trajectory + observer": ("compensation.feedforward=trajectory", "compensation.estimator=observer"),
+}
+TRAJECTORY_CASES = (3,)
+#: The design docs/friction-compensation.md recommends for reversals: it meets
+#: ``reversal_error <= 0.02`` with the true ``Fc`` 20 % off and ``<= 0.005`` with it exact.
+RECOMMENDED = "case 3 + trajectory + adaptive"
 #: The PID baselines (:mod:`symdesign.designs.pid`).
 BASELINES = ("pid", "pid_ff")
 #: design name -> ``--set`` overrides of the loop's base configuration (a baseline: its kind).
@@ -55,6 +67,8 @@ DESIGNS: dict[str, tuple[str, ...]] = {
     **{f"case {c}": CASE_OVERRIDES[c] for c in CASE_OVERRIDES},
     **{f"case {c} + {name}": CASE_OVERRIDES[c] + ov
        for c in COMPENSATED_CASES for name, ov in COMPENSATIONS.items()},
+    **{f"case {c} + {name}": CASE_OVERRIDES[c] + ov
+       for c in TRAJECTORY_CASES for name, ov in TRAJECTORY_COMPENSATIONS.items()},
     **{kind: () for kind in BASELINES},
 }
 #: The true plant's ``Fc`` relative to the design's: equal, -20 %, +20 %.

@@ -21,6 +21,8 @@ With ``[compensation]`` on, the inner loop also compensates friction (README,
 "Friction compensation"), written here independently of :mod:`symdesign.codegen.printing`::
 
     x     = rv (reference feedforward) or v (measured; no feedforward while |v| < deadzone)
+            or v_ref((j + lead) Ti) (trajectory: the reference's own velocity, r in the
+            velocity loop, dr/dt in the position loop, j the inner samples since reset)
     u*   += Fc_hat shape(x)       shape: sgn, or tanh(lam x); Fc_hat = Fc unless adaptive
     u*   += d_hat                 disturbance observer: d_hat = p - (beta J / Ti) v
     p    <- p + beta (u - Fv v - d_hat),  beta = 1 - exp(-L Ti)    after the clamp
@@ -40,12 +42,12 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from symdesign.config import Config
 
-__all__ = ["TwinLaw", "twin_law", "FrictionCompensation"]
+__all__ = ["TwinLaw", "twin_law", "FrictionCompensation", "reference_velocity"]
 
 
 def _clamp(x: float, limit: float | None) -> float:
@@ -130,8 +132,11 @@ class FrictionCompensation:
 
     def __init__(self, *, feedforward: str, shape: str, estimator: str, Fc: float, Fv: float,
                  J: float, lam: float, Ti: float, deadzone: float | None = None,
-                 observer_bandwidth: float | None = None, adaptation_gain: float | None = None):
+                 observer_bandwidth: float | None = None, adaptation_gain: float | None = None,
+                 reference_velocity: Callable[[float], float] | None = None, lead: int = 0):
         self.feedforward, self.shape, self.estimator = feedforward, shape, estimator
+        # The trajectory feedforward: v_ref(t), read at t = (samples since reset + lead) Ti.
+        self.reference_velocity, self.lead = reference_velocity, lead
         self.Fc0, self.Fv, self.J, self.lam, self.Ti = Fc, Fv, J, lam, Ti
         self.deadzone, self.gamma = deadzone, adaptation_gain
         if estimator == "observer":
@@ -146,6 +151,7 @@ class FrictionCompensation:
         self.u_prev = 0.0
         self._s = 0.0
         self._d = 0.0
+        self.samples = 0
 
     def _shape(self, x: float) -> float:
         if self.shape == "tanh":
@@ -164,6 +170,8 @@ class FrictionCompensation:
             self._s = self._shape(rv)
         elif self.feedforward == "measured" and abs(v) >= self.deadzone:
             self._s = self._shape(v)
+        elif self.feedforward == "trajectory":
+            self._s = self._shape(self.reference_velocity((self.samples + self.lead) * self.Ti))
         if self.feedforward != "none":
             extra += self.Fc_hat * self._s
         if self.estimator == "observer":
@@ -176,6 +184,7 @@ class FrictionCompensation:
         if self.estimator == "observer":
             self.p += self.beta * (u - self.Fv * v - self._d)
         self.v_prev, self.u_prev = v, u
+        self.samples += 1
 
 
 def twin_law(cfg: Config, numeric: dict[str, Any]) -> TwinLaw:
@@ -198,4 +207,30 @@ def _compensation(cfg: Config) -> FrictionCompensation | None:
         feedforward=comp.feedforward, shape=comp.shape, estimator=comp.estimator,
         Fc=cfg.plant.Fc, Fv=cfg.plant.Fv, J=cfg.plant.J, lam=cfg.design.lam,
         Ti=cfg.design.inner_period, deadzone=comp.deadzone,
-        observer_bandwidth=comp.observer_bandwidth, adaptation_gain=comp.adaptation_gain)
+        observer_bandwidth=comp.observer_bandwidth, adaptation_gain=comp.adaptation_gain,
+        reference_velocity=reference_velocity(cfg) if comp.feedforward == "trajectory" else None,
+        lead=comp.lead or 0)
+
+
+def reference_velocity(cfg: Config) -> Callable[[float], float]:
+    """The reference motion's velocity ``v_ref(t)``: ``r(t)`` in the velocity loop, ``dr/dt``
+    in the position loop (step ``A``: ``A``, or 0 after ``t = 0``; ramp ``A t``: ``A t`` or
+    ``A``; sine ``A sin(omega t)``: itself or ``A omega cos(omega t)``).
+
+    Examples
+    --------
+    >>> from symdesign.config import config_from_dict
+    >>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+    ...     "design": {"loop": "position"}, "reference": {"kind": "sine", "amplitude": 3.0}})
+    >>> reference_velocity(cfg)(0.0)
+    6.0
+    """
+    ref, velocity = cfg.reference, cfg.design.loop == "velocity"
+    A, w = ref.amplitude, ref.omega
+    if ref.kind == "step":
+        return (lambda t: A) if velocity else (lambda t: 0.0)
+    if ref.kind == "ramp":
+        return (lambda t: A * t) if velocity else (lambda t: A)
+    if velocity:
+        return lambda t: A * math.sin(w * t)
+    return lambda t: A * w * math.cos(w * t)

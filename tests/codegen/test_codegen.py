@@ -107,6 +107,18 @@ COMPENSATED = [
       "compensation.estimator=observer", "compensation.observer_bandwidth=500"]),
     ("pos_pp_obs_lim", "position_settling.toml",
      ["design.controller=pole_placement", "compensation.estimator=observer"] + LIMITS),
+    # The trajectory feedforward: each form of the reference velocity, with a lead.
+    ("vel_traj_adapt", "velocity_settling.toml",
+     ["reference.kind=sine", "compensation.feedforward=trajectory", "compensation.lead=3",
+      "compensation.estimator=adaptive"]),
+    ("vel_traj_step", "velocity_settling.toml", ["compensation.feedforward=trajectory"]),
+    ("vel_traj_ramp_lim", "velocity_settling.toml",
+     ["reference.kind=ramp", "compensation.feedforward=trajectory", "compensation.lead=1"] + LIMITS),
+    ("pos_traj_tanh_lim", "position_settling.toml",
+     ["reference.kind=sine", "compensation.feedforward=trajectory", "compensation.shape=tanh",
+      "compensation.lead=2"] + LIMITS),
+    ("pos_traj_ramp_obs", "position_settling.toml",
+     ["reference.kind=ramp", "compensation.feedforward=trajectory", "compensation.estimator=observer"]),
 ]
 
 
