@@ -34,8 +34,9 @@ from symdesign.errors import ConfigError
 from symdesign.sim.trajectory import Trajectory
 from symdesign.studies.chapter3 import BASE_CONFIGS, CASE_OVERRIDES, LOOPS, REFERENCE_OVERRIDES, base_config
 
-__all__ = ["DESIGNS", "BASELINES", "COMPENSATIONS", "TRAJECTORY_COMPENSATIONS", "RECOMMENDED", "FC_FACTORS", "DURATION", "ReversalRun",
-           "ReversalStudy", "design_config", "simulate_design", "reversal_study"]
+__all__ = ["DESIGNS", "BASELINES", "COMPENSATIONS", "TRAJECTORY_COMPENSATIONS", "RECOMMENDED",
+           "FC_FACTORS", "DURATION", "ReversalRun", "ReversalStudy", "design_config", "simulate_design",
+           "reversal_study"]
 
 #: The compensations of the study, as ``--set`` overrides (the tuning keys keep their
 #: defaults: observer bandwidth 2000 rad/s, adaptation rate 50 1/s).
