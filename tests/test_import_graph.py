@@ -363,6 +363,8 @@ STDLIB = set(sys.stdlib_module_names) | {"__future__"}
 ONLY = {
     # The numeric twin: numpy, scipy, python-control and symdesign.config / symdesign.errors.
     "symdesign.twin": ({"numpy", "scipy", "control"}, {"symdesign.config", "symdesign.errors"}),
+    # Identification: numpy, scipy, Matplotlib (its figure) and the shared leaves.
+    "symdesign.identify": ({"numpy", "scipy", "matplotlib"}, {"symdesign.errors", "symdesign.fileio"}),
     # The configuration: the standard library and symdesign.errors.
     "symdesign.config": (set(), {"symdesign.errors"}),
     # The shared leaves: the standard library only.

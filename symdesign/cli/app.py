@@ -36,14 +36,14 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from symdesign.cli import design, effort, generate, report, simulate, sweep
+from symdesign.cli import design, effort, generate, identify, report, simulate, sweep
 from symdesign.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, UsageError
 from symdesign.errors import SymdesignError
 
 __all__ = ["main", "build_parser", "FAMILIES"]
 
 #: The command families, in the order ``--help`` lists their commands.
-FAMILIES = (design, generate, simulate, report, effort, sweep)
+FAMILIES = (design, generate, simulate, report, effort, sweep, identify)
 
 
 def build_parser() -> Parser:

@@ -27,6 +27,9 @@ def add_parsers(sub) -> None:
     sw.add_argument("--vary", action="append", default=[], metavar="NAME=±P%",
                     help="perturb a plant parameter (J, Fc, Fv): NAME=±P%%, NAME=+-P%% or "
                          "NAME=LO:HI, uniform (repeatable)")
+    sw.add_argument("--vary-from", metavar="IDENT.json",
+                    help="perturb J, Fc, Fv uniformly over the 95 %% intervals of 'symdesign identify "
+                         "--json' (combines with --vary of other names)")
     sw.add_argument("--samples", type=int, required=True, metavar="N", help="number of samples (>= 1)")
     sw.add_argument("--seed", type=int, default=0, help="seed of numpy.random.default_rng (default 0)")
     sw.add_argument("--out", metavar="FILE", help="the table, .csv or .parquet; an interrupted "
@@ -51,7 +54,11 @@ def _cmd_sweep(args) -> int:
     from symdesign.sweep.run import SweepSpec, parse_vary, run_sweep
     from symdesign.sweep.summary import format_summary, plot_sweep, summarize
     cfg = load_config(args.config, args.overrides)
-    spec = SweepSpec(cfg, tuple(parse_vary(t, cfg) for t in args.vary), samples=args.samples,
+    vary = tuple(parse_vary(t, cfg) for t in args.vary)
+    if args.vary_from is not None:
+        from symdesign.sweep.spec import vary_from
+        vary += vary_from(args.vary_from, cfg)
+    spec = SweepSpec(cfg, vary, samples=args.samples,
                      seed=args.seed, scenario=scenario_of(args, cfg), settling_spec=args.settling_spec,
                      overshoot_spec=args.overshoot_spec)
     if args.worst < 0:

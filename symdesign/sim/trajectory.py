@@ -66,14 +66,16 @@ class Trajectory:
         """Rows ``t, r, y, c, u, q, v`` at each inner sample ``j Ti`` (``Ti = T / inner_ratio``).
 
         ``q``, ``v``, ``r`` and ``y`` are the dense values at ``j Ti``; ``c`` and ``u`` are
-        those held over ``[j Ti, (j + 1) Ti)`` (read at its midpoint), so with a digital
+        those held over ``[j Ti, (j + 1) Ti)`` (read inside that interval), so with a digital
         inner loop the row's ``u`` is exactly the force applied until the next row.
         """
         Ti = self.T / int(inner_ratio)
         n = int(round(float(self.tk[-1]) / Ti)) + 1 if len(self.tk) else 0
         n = min(n, int(np.floor(float(self.t[-1]) / Ti + 1e-9)) + 1)
         tj = np.arange(n) * Ti
-        mid = np.minimum(tj + Ti / 2, float(self.t[-1]))
+        # The dense record at j Ti holds the force of the interval that ends there; any
+        # point inside (j Ti, (j + 1) Ti] holds the one applied from j Ti.
+        mid = np.minimum(tj + 0.999 * Ti, float(self.t[-1]))
         idx = np.clip(np.searchsorted(self.t, mid, side="right") - 1, 0, len(self.t) - 1)
         cols = (tj, np.interp(tj, self.t, self.r), np.interp(tj, self.t, self.y), self.c[idx],
                 self.u[idx], np.interp(tj, self.t, self.q), np.interp(tj, self.t, self.v))

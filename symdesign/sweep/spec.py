@@ -119,6 +119,43 @@ def parse_vary(text: str, cfg: Config) -> Vary:
     return Vary(name=name, lo=lo, hi=hi, text=text)
 
 
+def vary_from(path: str, cfg: Config) -> tuple[Vary, ...]:
+    """The ranges of an identification's JSON (``symdesign identify --json``): each of
+    :data:`VARY_NAMES` in its ``ci95`` interval, drawn uniformly like ``--vary LO:HI``.
+
+    Raises
+    ------
+    ConfigError
+        The file cannot be read, is not JSON, or has no ``ci95`` of ``J``, ``Fc``, ``Fv``.
+    ParameterError
+        An interval is not two finite numbers ``lo <= hi``, or leaves the physical range.
+    """
+    from pathlib import Path
+    p = Path(path)
+    try:
+        if not p.is_file() or p.stat().st_size > 1 << 20:
+            raise ConfigError(f"--vary-from {path!r} is not a regular file of at most 1 MiB; give the "
+                              "JSON that 'symdesign identify --json' prints")
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ConfigError(f"--vary-from {path!r} is not readable JSON ({exc}); give the JSON that "
+                          "'symdesign identify --json' prints") from None
+    ci = data.get("ci95") if isinstance(data, dict) else None
+    if not isinstance(ci, dict) or not any(n in ci for n in VARY_NAMES):
+        raise ConfigError(f"--vary-from {path!r} has no \"ci95\" with intervals of "
+                          + ", ".join(VARY_NAMES) + " (as 'symdesign identify --json' prints)")
+    out = []
+    for name in VARY_NAMES:
+        if name not in ci:
+            continue
+        iv = ci[name]
+        if (not isinstance(iv, list) or len(iv) != 2
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in iv)):
+            raise ParameterError(f"--vary-from {path!r}: ci95.{name} = {iv!r} must be [lo, hi]")
+        out.append(parse_vary(f"{name}={float(iv[0])!r}:{float(iv[1])!r}", cfg))
+    return tuple(out)
+
+
 # --------------------------------------------------------------------------------- spec
 
 @dataclass(frozen=True)
