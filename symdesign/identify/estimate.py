@@ -410,10 +410,19 @@ def identify(tr: MeasuredTrace, model: str = "coulomb", *, window: int | None = 
         names += ["Fs", "vs"]
         vals += [g[1] + g[3], g[4]]
         var += [C[1, 1] + C[3, 3] + 2 * C[1, 3], C[4, 4]]
+    # A parameter the trace does not determine (its column of the Jacobian vanishes, as
+    # vs when the fit finds no Stribeck effect, Fs = Fc) gets an unbounded interval.
+    norms = np.linalg.norm(Jm[:, : prob.nglob], axis=0)
+    undetermined = norms <= 1e-9 * float(np.max(norms))
+    notes_undetermined = []
+    for i in np.nonzero(undetermined)[0]:
+        k = int(i)                     # globals (J, Fc, Fv, Fs - Fc, vs) line up with names
+        var[k] = math.inf
+        notes_undetermined.append(f"{names[k]} is not determined by this trace")
     q = float(stdtrit(dof, 0.5 + LEVEL / 2))
     params = {n: float(v) for n, v in zip(names, vals)}
     ci = {n: [float(v - q * math.sqrt(max(s, 0.0))), float(v + q * math.sqrt(max(s, 0.0)))]
-          for n, v, s in zip(names, vals, var)}
+          for n, v, s in zip(names, vals, var)}     # an undetermined one: [-inf, inf] (JSON null)
     channel = "v" if tr.has_v else "q"
     V, Q = prob.simulate(res.x)
     meas = tr.v if tr.has_v else tr.q
@@ -422,7 +431,7 @@ def identify(tr: MeasuredTrace, model: str = "coulomb", *, window: int | None = 
     how = ("exactly, u held" if model == "coulomb" else f"RK4, {SUBSTEPS} steps per interval, u held")
     method = (f"output error of {channel if not (tr.has_q and tr.has_v) else 'q and v'}: the equation "
               f"of motion integrated between samples ({how}) over {prob.nw} windows of slip")
-    notes = []
+    notes = list(notes_undetermined)
     if model == "lugre":
         notes.append("lugre: J, Fc, Fs, vs and Fv from the steady sliding curve; sigma0 and sigma1 "
                      "are not resolved by a sampled trace and are left to the user")
