@@ -54,8 +54,8 @@ def cache_folder(tmp_path, monkeypatch):
 
 def test_cached_and_uncached_terms_render_the_same_bytes(cache_folder, monkeypatch):
     specs = list(_specs())
-    assert len(specs) == len(cg.plan(PLAN)) + 2 * (2 * 2 * 3 + 2)
-    assert sum("compensation" in s for _, s in specs) == 2 * (2 * 2 * 3 + 1)
+    assert len(specs) == len(cg.plan(PLAN)) + 2 * (3 * 2 * 3 + 2)   # 3 feedforwards besides none
+    assert sum("compensation" in s for _, s in specs) == 2 * (3 * 2 * 3 + 1)
     printed = []
     real_print = tc._print
 
