@@ -38,14 +38,14 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from symdesign.cli import design, effort, generate, locus, report, simulate, sweep
+from symdesign.cli import design, effort, generate, identify, locus, report, simulate, sweep
 from symdesign.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, UsageError
 from symdesign.errors import SymdesignError
 
 __all__ = ["main", "build_parser", "FAMILIES"]
 
 #: The command families, in the order ``--help`` lists their commands.
-FAMILIES = (design, generate, simulate, report, effort, sweep, locus)
+FAMILIES = (design, generate, simulate, report, effort, sweep, locus, identify)
 
 
 def build_parser() -> Parser:
