@@ -5,9 +5,10 @@ sets at once.  The printed closed forms (:meth:`Derivation.evaluate
 <symdesign.symbolic.cache.Derivation.evaluate>`) broadcast over numpy arrays, and so do
 the deadbeat polynomials' closed forms in ``Np_k, Dp_k, Dr_k``; what a single
 :func:`~symdesign.designs.evaluate.design` does per design besides is done here on stacked
-arrays: the coprimality checks (the roots of ``Np``, ``Dp``, ``Dr`` as eigenvalues of
-stacked companion matrices, the condition numbers of stacked Sylvester matrices) and
-the achieved step-response metrics.  The result holds every quantity of ``symdesign
+arrays: the coprimality checks (in closed form, :mod:`symdesign.designs.coprime`: the
+roots by the quadratic and cubic formulas, the Sylvester matrices' conditioning bounded
+through the resultants' closed forms; the exact per-design check only where those do
+not certify a row) and the achieved step-response metrics.  The result holds every quantity of ``symdesign
 design --json`` as arrays with one row per parameter set, and equals ``N`` single
 designs (``tests/test_batch.py`` checks 1e-12 relative).
 
@@ -41,10 +42,8 @@ from typing import Any
 import numpy as np
 
 from symdesign.config import Config
-from symdesign.designs import tuning
-from symdesign.designs.evaluate import COND_LIMIT, _check_coprime
-from symdesign.errors import ConfigError, NotCoprimeError, ParameterError
-from symdesign.symbolic import diophantine
+from symdesign.designs import coprime, tuning
+from symdesign.errors import ConfigError, ParameterError
 from symdesign.symbolic.cache import ARGUMENTS, Derivation, derive
 
 __all__ = ["BatchDesign", "batch_design", "BATCH_PARAMETERS"]
@@ -152,64 +151,11 @@ def _companion_roots(desc: np.ndarray) -> np.ndarray:
     return np.concatenate([roots, np.zeros((n, trailing), dtype=complex)], axis=1)
 
 
-def _closest_roots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Per row, the smallest ``|x - y| / max(1, |x|)`` over roots ``x`` of ``a`` and ``y`` of ``b``."""
-    ra, rb = _companion_roots(a[:, ::-1]), _companion_roots(b[:, ::-1])
-    if ra.shape[1] == 0 or rb.shape[1] == 0:
-        return np.full(a.shape[0], np.inf)
-    dist = np.abs(ra[:, :, None] - rb[:, None, :]) / np.maximum(1.0, np.abs(ra))[:, :, None]
-    return dist.reshape(a.shape[0], -1).min(axis=1)
-
-
-def _sylvester_stack(a: np.ndarray, b: np.ndarray, nx: int, ny: int) -> np.ndarray:
-    """:func:`symdesign.symbolic.diophantine.sylvester_array` of every row of ``a``, ``b`` (full degree)."""
-    n, la = a.shape
-    lb = b.shape[1]
-    da, db = la - 1, lb - 1
-    M = np.zeros((n, max(da + nx, db + ny) + 1, nx + ny + 2))
-    for j in range(nx + 1):
-        M[:, j:j + la, j] = a
-    for j in range(ny + 1):
-        M[:, j:j + lb, nx + 1 + j] = b
-    return M
-
-
 def _check_coprime_rows(a: np.ndarray, b: np.ndarray, equation: str, degrees: tuple[int, int] | None,
-                        describe) -> np.ndarray:
-    """Condition numbers of the Sylvester matrices of every row; raises like a single design.
-
-    Rows whose highest coefficient is exactly zero (a lower degree than the structure's)
-    are checked one by one, as :func:`symdesign.designs.evaluate.design` does.
-    """
-    n = a.shape[0]
-    full = (a[:, -1] != 0) & (b[:, -1] != 0)
-    cond = np.empty(n)
-    rows = np.flatnonzero(full)
-    if rows.size:
-        sa, sb = a[rows], b[rows]
-        nx, ny = degrees if degrees is not None else diophantine.minimal_degrees(sa[0], sb[0])
-        cond[rows] = np.linalg.cond(_sylvester_stack(sa, sb, nx, ny))
-        near = _closest_roots(sa, sb) < 1e-6
-        bad = near | ~np.isfinite(cond[rows]) | (cond[rows] > COND_LIMIT)
-        if bad.any():
-            first = int(rows[np.flatnonzero(bad)[0]])
-            _raise_row(a[first], b[first], equation, degrees, first, describe)
-    for i in np.flatnonzero(~full):
-        try:
-            cond[i] = _check_coprime(list(a[i]), list(b[i]), equation, degrees)
-        except NotCoprimeError as exc:
-            raise NotCoprimeError(f"{describe(int(i))}: {exc}") from None
-    return cond
-
-
-def _raise_row(a, b, equation, degrees, i, describe) -> None:
-    try:
-        _check_coprime(list(a), list(b), equation, degrees)
-    except NotCoprimeError as exc:
-        raise NotCoprimeError(f"{describe(i)}: {exc}") from None
-    # The stacked check and the single one disagree only at the tolerance's edge.
-    raise NotCoprimeError(f"{describe(i)}: {equation} is numerically not solvable (a root of "
-                          "the two polynomials within 1e-6 of each other)")
+                        describe, det: np.ndarray | None = None) -> np.ndarray:
+    """The conditioning figures of every row; raises like a single design
+    (:func:`symdesign.designs.coprime.check_rows`, ``det`` the resultants' closed forms)."""
+    return coprime.check_rows(a, b, det, equation, degrees, describe)
 
 
 @dataclass(frozen=True)
@@ -345,8 +291,12 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
     polys: dict[str, np.ndarray | None] = dict.fromkeys(("N1", "Q1", "N2", "Dc"))
     cond: dict[str, np.ndarray] = {}
     if dsg.controller == "deadbeat":
-        cond["tracking"] = _check_coprime_rows(Np, Dr, "Np N1 + Dr Q1 = 1", dsg.tracking_degrees, describe)
-        cond["feedback"] = _check_coprime_rows(Np, Dp, "Np N2 + Dp Dc = 1", dsg.feedback_degrees, describe)
+        # The resultants' closed forms in Np_k, Dp_k, Dr_k broadcast over the columns.
+        res = der.evaluate_resultants(list(Np.T), list(Dp.T), list(Dr.T))
+        cond["tracking"] = _check_coprime_rows(Np, Dr, "Np N1 + Dr Q1 = 1", dsg.tracking_degrees, describe,
+                                               res["tracking"])
+        cond["feedback"] = _check_coprime_rows(Np, Dp, "Np N2 + Dp Dc = 1", dsg.feedback_degrees, describe,
+                                               res["feedback"])
         # The closed forms in Np_k, Dp_k, Dr_k broadcast over the columns.
         outer = der.evaluate_outer(list(Np.T), list(Dp.T), list(Dr.T))
         for key in polys:

@@ -25,16 +25,12 @@ from typing import Any
 import numpy as np
 
 from symdesign.config import Config
-from symdesign.designs import tuning
-from symdesign.errors import ConfigError, NotCoprimeError, ParameterError
-from symdesign.symbolic import diophantine
+from symdesign.designs import coprime, tuning
+from symdesign.designs.coprime import COND_LIMIT
+from symdesign.errors import ConfigError, ParameterError
 from symdesign.symbolic.cache import Derivation, derive
 
 __all__ = ["Design", "closed_form_design", "COND_LIMIT"]
-
-#: Above this condition number a Sylvester matrix is treated as singular (not coprime).
-COND_LIMIT = 1e13
-
 
 def _floats(values) -> list[float]:
     return [float(np.asarray(v, dtype=float)) for v in values]
@@ -148,38 +144,19 @@ class Design:
         return [float(c) for c in np.convolve(self.Q1, self.Nr)]
 
 
-def _common_root(a: list[float], b: list[float]) -> complex | None:
-    ra, rb = np.roots(np.trim_zeros(a[::-1], "f")), np.roots(np.trim_zeros(b[::-1], "f"))
-    best, pair = np.inf, None
-    for x in ra:
-        for y in rb:
-            dist = abs(x - y) / max(1.0, abs(x))
-            if dist < best:
-                best, pair = dist, x
-    return pair if best < 1e-6 else None
-
-
 def _check_coprime(a: list[float], b: list[float], equation: str,
                    degrees: tuple[int, int] | None) -> float:
-    """Condition number of the numeric Sylvester matrix of ``equation``.
+    """The exact per-design check (:func:`symdesign.designs.coprime.exact_check`): the
+    Sylvester matrix's condition number, or :class:`NotCoprimeError`."""
+    return coprime.exact_check(a, b, equation, degrees)
 
-    Raises :class:`NotCoprimeError` when its two polynomials share a root.
-    """
-    nx, ny = degrees if degrees is not None else diophantine.minimal_degrees(a, b)
-    M = diophantine.sylvester_array(a, b, nx, ny)
-    cond = float(np.linalg.cond(M))
-    root = _common_root(a, b)
-    first, second = equation.split()[0], equation.split()[3]
-    if root is not None:
-        z = complex(root)
-        text = f"{z.real:.6g}" + (f"{z.imag:+.6g}j" if abs(z.imag) > 1e-12 else "")
-        raise NotCoprimeError(f"{first} and {second} share the root q={text}, so {equation} has "
-                              "no solution; change the sample time, the reference or the gains")
-    if not np.isfinite(cond) or cond > COND_LIMIT:
-        raise NotCoprimeError(f"{first} and {second} are numerically not coprime (Sylvester "
-                              f"condition number {cond:.3g} > {COND_LIMIT:g}), so {equation} "
-                              "has no reliable solution; change the sample time or the gains")
-    return cond
+
+def _check_pair(a: list[float], b: list[float], det: Any, equation: str,
+                degrees: tuple[int, int] | None) -> float:
+    """The closed-form check of one design (:func:`symdesign.designs.coprime.check_rows`)."""
+    fig = coprime.check_rows(np.array([a]), np.array([b]), np.array([float(np.asarray(det, dtype=float))]),
+                             equation, degrees, lambda i: "")
+    return float(fig[0])
 
 
 def _extremes(numbers: dict[str, Any]) -> str:
@@ -241,8 +218,9 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
     N1 = Q1 = N2 = Dc = None
     cond: dict[str, float] = {}
     if dsg.controller == "deadbeat":
-        cond["tracking"] = _check_coprime(Np, Dr, "Np N1 + Dr Q1 = 1", dsg.tracking_degrees)
-        cond["feedback"] = _check_coprime(Np, Dp, "Np N2 + Dp Dc = 1", dsg.feedback_degrees)
+        res = der.evaluate_resultants(Np, Dp, Dr)
+        cond["tracking"] = _check_pair(Np, Dr, res["tracking"], "Np N1 + Dr Q1 = 1", dsg.tracking_degrees)
+        cond["feedback"] = _check_pair(Np, Dp, res["feedback"], "Np N2 + Dp Dc = 1", dsg.feedback_degrees)
         outer = der.evaluate_outer(Np, Dp, Dr)
         N1, Q1, N2, Dc = (_floats(outer[k]) for k in ("N1", "Q1", "N2", "Dc"))
     zeta = None if out["zeta"] is None else float(out["zeta"])

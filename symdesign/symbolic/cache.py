@@ -272,8 +272,9 @@ def _check_payload(payload: dict[str, Any]) -> str | None:
     if not (isinstance(facts, dict) and set(facts) == set(_FACT_KEYS) and _is_text_tree(facts)):
         return "has facts that are not the linear model's " + ", ".join(_FACT_KEYS)
     ev = payload["evaluator"]
-    if not (isinstance(ev, str) and ev.startswith("def loop(") and "\ndef outer(" in ev):
-        return "has an evaluator that is not the printed loop() and outer()"
+    if not (isinstance(ev, str) and ev.startswith("def loop(") and "\ndef outer(" in ev
+            and "\ndef checks(" in ev):
+        return "has an evaluator that is not the printed loop(), outer() and checks()"
     return None
 
 
@@ -283,7 +284,7 @@ def _compile(source: str) -> dict[str, Callable]:
     from symdesign.symbolic.numeric import NUMERIC
     namespace: dict[str, Any] = {"numpy": np, **NUMERIC}
     exec(compile(source, "<symdesign evaluator>", "exec"), namespace)
-    return {"loop": namespace["loop"], "outer": namespace["outer"]}
+    return {"loop": namespace["loop"], "outer": namespace["outer"], "checks": namespace["checks"]}
 
 
 def _round_array(x: Any, digits: int) -> Any:
@@ -378,6 +379,13 @@ class Derivation:
         """``N1, Q1, N2, Dc`` from the coefficients of ``Np``, ``Dp``, ``Dr`` (None if not deadbeat)."""
         with np.errstate(all="ignore"):
             return self._fns()["outer"](Np, Dp, Dr)
+
+    def evaluate_resultants(self, Np: list, Dp: list, Dr: list) -> dict[str, Any] | None:
+        """The resultants ``Res(Np, Dr)`` (``"tracking"``) and ``Res(Np, Dp)`` (``"feedback"``):
+        the determinants of the two minimal Sylvester matrices, from their closed forms
+        (None if not deadbeat).  Coefficients may be arrays (one row per design)."""
+        with np.errstate(all="ignore"):
+            return self._fns()["checks"](Np, Dp, Dr)
 
     @property
     def evaluator_source(self) -> str:

@@ -21,7 +21,7 @@ import sympy as sp
 
 from symdesign.symbolic import diophantine
 
-__all__ = ["coefficient_symbols", "deadbeat_polynomials"]
+__all__ = ["coefficient_symbols", "deadbeat_polynomials", "resultants"]
 
 
 def coefficient_symbols(name: str, degree: int, *, monic: bool = False) -> list[sp.Expr]:
@@ -45,3 +45,27 @@ def deadbeat_polynomials(n: int, dr_degree: int, *,
     N1, Q1 = diophantine.solve(Np, Dr, [1], degrees=tracking_degrees)
     N2, Dc = diophantine.solve(Np, Dp, [1], degrees=feedback_degrees)
     return N1, Q1, N2, Dc
+
+
+def resultants(n: int, dr_degree: int) -> dict[str, sp.Expr]:
+    """The determinants of the two minimal Sylvester matrices, ``Res(Np, Dr)`` (key
+    ``"tracking"``) and ``Res(Np, Dp)`` (``"feedback"``), expanded polynomials in the
+    symbols ``Np_k``, ``Dp_k``, ``Dr_k`` (``Np(0) = 0``, ``Dp(0) = Dr(0) = 1``).
+
+    They vanish exactly when the pair shares a root; a batch of designs evaluates them
+    instead of a determinant or a root finder per design
+    (:mod:`symdesign.designs.coprime`).
+
+    Examples
+    --------
+    >>> resultants(2, 1)["tracking"]
+    -Dr_1*Np_1 + Np_2
+    """
+    Np = coefficient_symbols("Np", n)
+    Dp = coefficient_symbols("Dp", n, monic=True)
+    Dr = coefficient_symbols("Dr", dr_degree, monic=True)
+    out = {}
+    for key, (a, b) in (("tracking", (Np, Dr)), ("feedback", (Np, Dp))):
+        M = diophantine.sylvester(a, b, *diophantine.minimal_degrees(a, b))
+        out[key] = sp.expand(M.det(method="berkowitz"))
+    return out

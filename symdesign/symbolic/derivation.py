@@ -19,6 +19,7 @@ Examples
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import sympy as sp
@@ -76,6 +77,11 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
                   and not isinstance(c, sp.Symbol)}
         for key, poly in zip(("N1", "Q1", "N2", "Dc"), (N1, Q1, N2, Dc)):
             quantities[key] = [sp.factor(sp.cancel(c.xreplace(consts))) for c in poly]
+        # The coprimality checks' closed forms: the two pairs' resultants (kept out of the
+        # quantities, which are the keys of design --json; printed into checks()).
+        facts_resultants = deadbeat.resultants(n, len(Dr) - 1)
+    else:
+        facts_resultants = None
     ctrb = statespace.controllability(st.loop, st.friction)
     obsv = statespace.observability(st.loop, st.friction)
     facts = {
@@ -85,6 +91,7 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
         "observability": {"matrix": obsv.matrix, "determinant": obsv.determinant,
                           "condition": obsv.condition, "rank": sp.Integer(obsv.rank)},
     }
+    facts["resultants"] = facts_resultants
     return defs, quantities, facts
 
 
@@ -93,6 +100,35 @@ def _derive_exprs(st: Structure) -> tuple[Definitions, dict[str, Any], dict[str,
 class _Printer(NumPyPrinter):
     def __init__(self):
         super().__init__({"allow_unknown_functions": True, "fully_qualified_modules": True})
+
+
+def _shared_denominators(polys: dict[str, list[sp.Expr]]
+                         ) -> tuple[dict[str, list[sp.Expr]], list[tuple[sp.Symbol, sp.Expr]]]:
+    """The deadbeat coefficients with each denominator (a sum, the same for every
+    coefficient of one equation: the resultant) replaced by a symbol printed once.
+
+    Only whole subexpressions are named, so the printed arithmetic is unchanged.
+    """
+    dens: dict[sp.Expr, sp.Symbol] = {}
+    for coeffs in polys.values():
+        for c in coeffs:
+            for node in sp.preorder_traversal(c):
+                if node.is_Pow and node.exp.is_negative and node.base.is_Add and node.base not in dens:
+                    dens[node.base] = sp.Symbol(f"_den{len(dens)}", real=True)
+    out = {key: [c.xreplace(dens) for c in coeffs] for key, coeffs in polys.items()}
+    return out, [(sym, den) for den, sym in dens.items()]
+
+
+_POWER = re.compile(r"\b((?:Np|Dp|Dr)_[0-9]+)\*\*([0-9]+)\b(?![.(])")
+
+
+def _shared_powers(body: list[str]) -> list[str]:
+    """``body`` (printed lines) with each integer power of a coefficient symbol computed
+    once, before it (``Np_3**2`` -> ``Np_3_pow2``): the same operations in the same
+    order, so the same numbers, with fewer array powers."""
+    powers = sorted(set(_POWER.findall("\n".join(body))))
+    head = [f"    {name}_pow{k} = {name}**{k}" for name, k in powers]
+    return head + [_POWER.sub(lambda m: f"{m.group(1)}_pow{m.group(2)}", line) for line in body]
 
 
 def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any]) -> str:
@@ -128,8 +164,22 @@ def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict
         for name, v in (("Np", quantities["Np"]), ("Dp", quantities["Dp"]), ("Dr", quantities["Dr"])):
             for k in range(1, len(v)):
                 lines.append(f"    {name}_{k} = {name}[{k}]")
-        lines.append("    return {" + ", ".join(
-            f"'{key}': {lst(quantities[key])}" for key in ("N1", "Q1", "N2", "Dc")) + "}")
+        polys, dens = _shared_denominators({key: quantities[key] for key in ("N1", "Q1", "N2", "Dc")})
+        body = [f"    {sym.name} = {code(den)}" for sym, den in dens]
+        body.append("    return {" + ", ".join(
+            f"'{key}': {lst(polys[key])}" for key in ("N1", "Q1", "N2", "Dc")) + "}")
+        lines.extend(_shared_powers(body))
+    lines.append("")
+    lines.append("def checks(Np, Dp, Dr):")
+    res = facts.get("resultants")
+    if res is None:
+        lines.append("    return None")
+    else:
+        for name, v in (("Np", quantities["Np"]), ("Dp", quantities["Dp"]), ("Dr", quantities["Dr"])):
+            for k in range(1, len(v)):
+                lines.append(f"    {name}_{k} = {name}[{k}]")
+        lines.extend(_shared_powers(["    return {" + ", ".join(
+            f"'{key}': {code(res[key])}" for key in ("tracking", "feedback")) + "}"]))
     return "\n".join(lines) + "\n"
 
 
@@ -137,7 +187,7 @@ def _store(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any])
     facts_plain = {
         k: (map_expressions(v, sp.srepr) if not isinstance(v, dict) else
             {kk: (map_expressions(vv, sp.srepr)) for kk, vv in v.items()})
-        for k, v in facts.items()
+        for k, v in facts.items() if k != "resultants"
     }
     return {
         "definitions": [[sym.name, sp.srepr(expr)] for sym, expr in defs.items],

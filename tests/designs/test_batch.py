@@ -112,7 +112,8 @@ def test_stacked_coprimality_names_the_parameter_set():
     with pytest.raises(NotCoprimeError, match=r"parameter set 1: .*root q=1"):
         _check_coprime_rows(Np, Dr, "Np N1 + Dr Q1 = 1", None, lambda i: f"parameter set {i}")
     cond = _check_coprime_rows(Np[[0, 2]], Dr[:2], "Np N1 + Dr Q1 = 1", None, str)
-    assert cond[0] == pytest.approx(_check_coprime(good, [1.0, -1.0], "Np N1 + Dr Q1 = 1", None), rel=1e-14)
+    exact = _check_coprime(good, [1.0, -1.0], "Np N1 + Dr Q1 = 1", None)
+    assert exact <= cond[0] <= 2 * exact            # the closed-form bound on the condition number
 
 
 @pytest.mark.parametrize("params, error, words", [
