@@ -89,6 +89,7 @@ def bench_design(loop: str, n: int, m: int, repeat: int) -> dict:
     sub = {k: v[:k_ach] for k, v in params.items()}
     bs = batch_design(cfg, sub)
     t0 = t(); bs.achieved(); t_ach = t() - t0
+    checks = bench_checks(b)
     configs = [one_config(cfg, params, i) for i in range(m)]
     numeric_design(configs[0]); design(configs[0])                   # warm-up
     t0 = t(); twins = [numeric_design(c) for c in configs]; t_twin = t() - t0
@@ -103,7 +104,34 @@ def bench_design(loop: str, n: int, m: int, repeat: int) -> dict:
             worst = max(worst, float(np.max(np.abs(ours - ref) / scale)))
     return {"n": n, "m": m, "batch_s": statistics.median(times), "batch_all": times,
             "achieved_n": k_ach, "achieved_s": t_ach, "twin_s": t_twin, "single_s": t_single,
-            "max_rel_diff_batch_vs_twin": worst}
+            "max_rel_diff_batch_vs_twin": worst, "checks": checks}
+
+
+def bench_checks(b) -> dict:
+    """The two coprimality checks of a batch, timed apart: the closed forms
+    (``symdesign.designs.coprime.check_rows`` with the resultants' closed forms) against
+    the same checks by an SVD (``numpy.linalg.cond``) and companion eigenvalues per design."""
+    import numpy as np
+
+    from symdesign.designs import coprime
+    from symdesign.designs.batch import _companion_roots
+    from symdesign.symbolic.diophantine import minimal_degrees
+    t = time.perf_counter
+    pairs = {"tracking": (b.Np, b.Dr), "feedback": (b.Np, b.Dp)}
+    t0 = t()
+    res = b._derivation.evaluate_resultants(list(b.Np.T), list(b.Dp.T), list(b.Dr.T))
+    for key, (x, y) in pairs.items():
+        coprime.check_rows(x, y, res[key], key, None, str)
+    t_closed = t() - t0
+    t0 = t()
+    for x, y in pairs.values():
+        nx, ny = minimal_degrees(x[0], y[0])
+        M = coprime._stacked_sylvester(x, y, nx, ny)
+        np.linalg.cond(M)
+        ra, rb = _companion_roots(x[:, ::-1]), _companion_roots(y[:, ::-1])
+        np.min(np.abs(ra[:, :, None] - rb[:, None, :]), axis=(1, 2))
+    t_svd = t() - t0
+    return {"closed_s": t_closed, "svd_eig_s": t_svd}
 
 
 def bench_sweep(samples: int, duration: float, repeat: int) -> dict:
@@ -187,6 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--blas-threads", type=int, default=1, metavar="K",
                    help="OPENBLAS/OMP/MKL_NUM_THREADS (default 1; 0 leaves the environment alone)")
     p.add_argument("--json", metavar="FILE", help="also write the raw results as JSON")
+    p.add_argument("--no-sweep", action="store_true", help="batch designs only (skip the sweep rows)")
     args = p.parse_args(argv)
     if args.blas_threads:
         for v in BLAS_VARS:
@@ -207,7 +236,7 @@ def _run(args) -> int:
     import sympy
     load_before = " ".join(f"{x:.2f}" for x in os.getloadavg())
     designs = {loop: bench_design(loop, args.batch_n, args.twin_n, args.repeat) for loop in LOOPS}
-    sweep = bench_sweep(args.sweep_samples, args.duration, args.sweep_repeat)
+    sweep = None if args.no_sweep else bench_sweep(args.sweep_samples, args.duration, args.sweep_repeat)
     load_after = " ".join(f"{x:.2f}" for x in os.getloadavg())
 
     print("symdesign benchmark: batch designs vs a python-control loop; sweep throughput")
@@ -232,22 +261,26 @@ def _run(args) -> int:
             ("python-control loop: twin.numeric_design() per design", d["m"], d["twin_s"]),
             ("symdesign loop: design() per design [cached closed forms]", d["m"], d["single_s"]),
         ]
+        rows.insert(1, ("  of which the two coprimality checks, closed forms", d["n"], d["checks"]["closed_s"]))
+        rows.insert(2, ("  the same checks by SVD + companion eigenvalues [peer]", d["n"],
+                        d["checks"]["svd_eig_s"]))
         for name, count, sec in rows:
             print(f"{name:<58}{count:>9}{sec:>12.4g}{_rate(count, sec)}{count / sec / twin_rate:>18.4g}")
         print(f"  sanity: max relative difference batch vs python-control over {', '.join(KEYS)} "
               f"({d['m']} designs): {d['max_rel_diff_batch_vs_twin']:.2g}")
-    print()
-    print(f"== sweep: {sweep['samples']} samples of {sweep['duration']:g} s, velocity loop "
-          "(examples/velocity_settling.toml), J +-20 %, Fc +-50 %, step reference, continuous inner loop ==")
-    print(f"{'run':<40}{'median s':>10}{'sims/s':>10}{'x 1 pool worker':>17}   (each run "
-          f"{sweep['repeat']} times; the local ones interleaved)")
-    base = sweep["runs"]["process pool, 1 worker"]["sims_per_s"]
-    for name, r in sweep["runs"].items():
-        print(f"{name:<40}{r['wall_s']:>10.4g}{r['sims_per_s']:>10.4g}{r['sims_per_s'] / base:>17.3g}")
-    print(f"  the four tables identical: {sweep['identical_tables']}; pool wall times include "
-          "forking the workers (forkserver warmed up beforehand); the Dask cluster was started "
-          "and warmed up beforehand")
-    print()
+    if sweep is not None:
+        print()
+        print(f"== sweep: {sweep['samples']} samples of {sweep['duration']:g} s, velocity loop "
+              "(examples/velocity_settling.toml), J +-20 %, Fc +-50 %, step reference, continuous inner loop ==")
+        print(f"{'run':<40}{'median s':>10}{'sims/s':>10}{'x 1 pool worker':>17}   (each run "
+              f"{sweep['repeat']} times; the local ones interleaved)")
+        base = sweep["runs"]["process pool, 1 worker"]["sims_per_s"]
+        for name, r in sweep["runs"].items():
+            print(f"{name:<40}{r['wall_s']:>10.4g}{r['sims_per_s']:>10.4g}{r['sims_per_s'] / base:>17.3g}")
+        print(f"  the four tables identical: {sweep['identical_tables']}; pool wall times include "
+              "forking the workers (forkserver warmed up beforehand); the Dask cluster was started "
+              "and warmed up beforehand")
+        print()
     print("'x python-control' = designs/s over the python-control loop's designs/s (same parameter sets).")
     if args.json:
         Path(args.json).write_text(json.dumps({"designs": designs, "sweep": sweep}, indent=1))
