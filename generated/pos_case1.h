@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 083c551dba4131803b2f8d36ca753d2521835d6196da165e3d2a8817b9469ff9.
+ * Derivation hash: 33fc002b135021a4; spec hash: 290e3a91d1f8158c5019968c1d52925c432715b7e996488b1528aac3e1d4858e.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: bef4a1ad2862136e2df3b614d7f6848305d96041f3c82d908650493146e3e5b1.
+Derivation hash: 33fc002b135021a4; spec hash: d9f7e056b5c66c9c032e0050c01cc18efd06dbb169b0f2b2e2d60a2704336109.
 
 Design parameters::
 

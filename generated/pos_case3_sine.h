@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
+ * Derivation hash: 33fc002b135021a4; spec hash: 734e7daa88f2012c17dee2d1fe900453e4d22fdb3205ef26e1c4407a15d631d6.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
+Derivation hash: 33fc002b135021a4; spec hash: 734e7daa88f2012c17dee2d1fe900453e4d22fdb3205ef26e1c4407a15d631d6.
 
 Design parameters::
 

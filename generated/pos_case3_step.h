@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 44143b3d4b25f965492aa4e006d0c38a444ef349766e1ea065a3de51aec8b711.
+ * Derivation hash: 33fc002b135021a4; spec hash: 7ccbbaa5ca0f2df46b7125aebbea26e9b35ebcbbea4033939ec7b96ccf1ca092.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 44143b3d4b25f965492aa4e006d0c38a444ef349766e1ea065a3de51aec8b711.
+Derivation hash: 33fc002b135021a4; spec hash: 7ccbbaa5ca0f2df46b7125aebbea26e9b35ebcbbea4033939ec7b96ccf1ca092.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
+ * Derivation hash: 33fc002b135021a4; spec hash: 241619867d983f8c265568a5c39a895ec97adcea4482e187d3b100b90fadecb5.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
+Derivation hash: 33fc002b135021a4; spec hash: 241619867d983f8c265568a5c39a895ec97adcea4482e187d3b100b90fadecb5.
 
 Design parameters::
 

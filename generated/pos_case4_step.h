@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: baf9cb8ba13d925f715da16e7095b88d4d25b22166a9b3dbebd61541b32867bc.
+ * Derivation hash: 33fc002b135021a4; spec hash: 643bb771b5205944a117f1c00159a3bc318c7bf36e052c2e730cc7c61fd15c2b.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: baf9cb8ba13d925f715da16e7095b88d4d25b22166a9b3dbebd61541b32867bc.
+Derivation hash: 33fc002b135021a4; spec hash: 643bb771b5205944a117f1c00159a3bc318c7bf36e052c2e730cc7c61fd15c2b.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 59f7fbeabfdd3f64bcf4c2cad699ec3b5a186c873c068636d120f64da62d1ae0.
+ * Derivation hash: 33fc002b135021a4; spec hash: a0c85023caaf9033c0d4d9ab6d82d38ee71978cd94398a431ecd218b39d645df.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 59f7fbeabfdd3f64bcf4c2cad699ec3b5a186c873c068636d120f64da62d1ae0.
+Derivation hash: 33fc002b135021a4; spec hash: a0c85023caaf9033c0d4d9ab6d82d38ee71978cd94398a431ecd218b39d645df.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 3650568a315d57741ead5a61fa36c6ca2a910e0e2c35ef2b2c795e1ec5fce0d7.
+ * Derivation hash: 33fc002b135021a4; spec hash: 11167df7f03f0b5ed16de8d03bc61b9c2ec2e27de6a84db5f820d4f3886e5a6a.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

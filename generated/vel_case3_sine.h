@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: cc4ec1d367e2dce35c9016daade2de77b9440412bd18414a7c82dc8d9f0c3267.
+ * Derivation hash: 33fc002b135021a4; spec hash: 41494b8793961a540ec6dbe2b783b68fee2801b23904febafe6d6a006e47a1f6.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: cc4ec1d367e2dce35c9016daade2de77b9440412bd18414a7c82dc8d9f0c3267.
+Derivation hash: 33fc002b135021a4; spec hash: 41494b8793961a540ec6dbe2b783b68fee2801b23904febafe6d6a006e47a1f6.
 
 Design parameters::
 

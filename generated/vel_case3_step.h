@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 01077f7c01bc487da014a5aa83a899af480e98a5477d2ff0f58f2bfef02b4f02.
+ * Derivation hash: 33fc002b135021a4; spec hash: c2b083a10f59db4b7e7604c837f339c281bb067e2b824868497e75bf7865ef5f.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

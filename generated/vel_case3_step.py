@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 01077f7c01bc487da014a5aa83a899af480e98a5477d2ff0f58f2bfef02b4f02.
+Derivation hash: 33fc002b135021a4; spec hash: c2b083a10f59db4b7e7604c837f339c281bb067e2b824868497e75bf7865ef5f.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: f04df04278a9f6029be30097d70e17fd672bcdbedb36da4980e1e72d6fa059de.
+ * Derivation hash: 33fc002b135021a4; spec hash: 07afac12cf47e7709ad93f4384f59bd653cdc523c8b2ce10f2700d43c835f0ae.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: f04df04278a9f6029be30097d70e17fd672bcdbedb36da4980e1e72d6fa059de.
+Derivation hash: 33fc002b135021a4; spec hash: 07afac12cf47e7709ad93f4384f59bd653cdc523c8b2ce10f2700d43c835f0ae.
 
 Design parameters::
 

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 99193b3be4105a8eaa693e55ab515cf626d5402be4ee759b6c78d0fbb2836e1a.
+Derivation hash: 33fc002b135021a4; spec hash: f958ebf76d2041ecb96435fe8a0feb555884f44c6c5bfab392e75373908fdf5c.
 
 Design parameters::
 
