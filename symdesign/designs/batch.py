@@ -43,6 +43,7 @@ import numpy as np
 
 from symdesign.config import Config
 from symdesign.designs import coprime, tuning
+from symdesign.designs.coprime import companion_roots as _companion_roots
 from symdesign.errors import ConfigError, ParameterError
 from symdesign.symbolic.cache import ARGUMENTS, Derivation, derive
 
@@ -128,27 +129,6 @@ def _parameters(cfg: Config, params: Mapping[str, Any]
     # (numpy's array power differs from the scalar one in the last bit).
     evaluated = {k: (out[k] if k in arrays and arrays[k].ndim else float(out[k][0])) for k in out}
     return out, evaluated, n
-
-
-def _companion_roots(desc: np.ndarray) -> np.ndarray:
-    """Roots of the polynomials of the rows of ``desc`` (descending coefficients,
-    leading one non-zero), as :func:`numpy.roots` finds them: eigenvalues of the
-    companion matrix, with the zeros of trailing zero coefficients appended."""
-    n, m = desc.shape
-    trailing = 0
-    while trailing < m - 1 and not np.any(desc[:, m - 1 - trailing]):
-        trailing += 1
-    core = desc[:, : m - trailing]
-    deg = core.shape[1] - 1
-    if deg == 0:
-        roots = np.zeros((n, 0), dtype=complex)
-    else:
-        comp = np.zeros((n, deg, deg))
-        comp[:, 0, :] = -core[:, 1:] / core[:, :1]
-        idx = np.arange(deg - 1)
-        comp[:, idx + 1, idx] = 1.0
-        roots = np.linalg.eigvals(comp).astype(complex)
-    return np.concatenate([roots, np.zeros((n, trailing), dtype=complex)], axis=1)
 
 
 def _check_coprime_rows(a: np.ndarray, b: np.ndarray, equation: str, degrees: tuple[int, int] | None,

@@ -27,7 +27,7 @@ few that are not certified (near the limits, or of a lower degree than the struc
 run :func:`exact_check`, so every design gets exactly the single design's answer.  The
 figure reported (``sylvester_condition``) is the closed-form bound, or the exact
 condition number for the rows the exact check ran on: an upper bound on the Sylvester
-matrix's 2-norm condition number either way (``docs/batch-design.md``).
+matrix's 2-norm condition number either way (the batch designs page of ``docs/``).
 
 Examples
 --------
@@ -49,7 +49,7 @@ from symdesign.errors import NotCoprimeError
 from symdesign.symbolic import diophantine
 
 __all__ = ["COND_LIMIT", "ROOT_TOL", "exact_check", "check_rows", "condition_bound", "closest_roots",
-           "roots_apart", "poly_roots"]
+           "roots_apart", "poly_roots", "companion_roots"]
 
 #: Above this condition number a Sylvester matrix is treated as singular (not coprime).
 COND_LIMIT = 1e13
@@ -108,6 +108,27 @@ def exact_check(a, b, equation: str, degrees: tuple[int, int] | None) -> float:
 
 # ------------------------------------------------------------------ closed forms, vectorized
 
+def companion_roots(desc: np.ndarray) -> np.ndarray:
+    """Roots of the polynomials of the rows of ``desc`` (descending coefficients,
+    leading one non-zero), as :func:`numpy.roots` finds them: eigenvalues of the
+    companion matrix, with the zeros of trailing zero coefficients appended."""
+    n, m = desc.shape
+    trailing = 0
+    while trailing < m - 1 and not np.any(desc[:, m - 1 - trailing]):
+        trailing += 1
+    core = desc[:, : m - trailing]
+    deg = core.shape[1] - 1
+    if deg == 0:
+        roots = np.zeros((n, 0), dtype=complex)
+    else:
+        comp = np.zeros((n, deg, deg))
+        comp[:, 0, :] = -core[:, 1:] / core[:, :1]
+        idx = np.arange(deg - 1)
+        comp[:, idx + 1, idx] = 1.0
+        roots = np.linalg.eigvals(comp).astype(complex)
+    return np.concatenate([roots, np.zeros((n, trailing), dtype=complex)], axis=1)
+
+
 def _roots_ri(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Real and imaginary parts, each ``(n, deg)``, of the roots of the rows of ``p``
     (:func:`poly_roots`), in real arithmetic."""
@@ -156,8 +177,7 @@ def _roots_ri(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             re = np.where(real, three_re, one_re) + shift[:, None]
             im = np.where(real, 0.0, one_im)
         else:
-            from symdesign.designs.batch import _companion_roots
-            r = _companion_roots(core[:, ::-1])
+            r = companion_roots(core[:, ::-1])
             re, im = r.real, r.imag
     return np.concatenate([z, re], axis=1), np.concatenate([z, im], axis=1)
 
