@@ -155,7 +155,7 @@ def _check_pair(a: list[float], b: list[float], det: Any, equation: str,
                 degrees: tuple[int, int] | None) -> float:
     """The closed-form check of one design (:func:`symdesign.designs.coprime.check_rows`)."""
     fig = coprime.check_rows(np.array([a]), np.array([b]), np.array([float(np.asarray(det, dtype=float))]),
-                             equation, degrees, lambda i: "")
+                             equation, degrees, None)
     return float(fig[0])
 
 

@@ -289,14 +289,14 @@ def _raised_bound(a: np.ndarray, b: np.ndarray, nx: int, ny: int) -> np.ndarray:
 
 
 def check_rows(a: np.ndarray, b: np.ndarray, det: np.ndarray | None, equation: str,
-               degrees: tuple[int, int] | None, describe: Callable[[int], str]) -> np.ndarray:
+               degrees: tuple[int, int] | None, describe: Callable[[int], str] | None) -> np.ndarray:
     """The coprimality check of every row of ``a``, ``b`` (ascending coefficients), with
     :func:`exact_check`'s answers; returns the conditioning figures (module docstring).
 
     ``det`` are the minimal Sylvester matrices' determinants (the resultants' closed
     forms; ``None``: computed here by LU).  Rows are checked in order: the first row
     the exact rule refuses raises its :class:`NotCoprimeError`, prefixed by
-    ``describe(row)``.
+    ``describe(row)`` (unless ``describe`` is None).
     """
     n = a.shape[0]
     full = (a[:, -1] != 0) & (b[:, -1] != 0)
@@ -330,5 +330,7 @@ def check_rows(a: np.ndarray, b: np.ndarray, det: np.ndarray | None, equation: s
         try:
             fig[i] = exact_check(a[i], b[i], equation, degrees)
         except NotCoprimeError as exc:
+            if describe is None:
+                raise
             raise NotCoprimeError(f"{describe(int(i))}: {exc}") from None
     return fig

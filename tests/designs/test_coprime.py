@@ -163,3 +163,10 @@ def test_raised_degrees_bound_the_rectangular_condition_number():
     fig = coprime.check_rows(Np, Dp, None, FEED, (2, 2), str)
     cond = [coprime.exact_check(x, y, FEED, (2, 2)) for x, y in zip(Np, Dp)]
     assert np.all(fig >= np.array(cond) * (1 - 1e-9))
+
+
+def test_a_single_design_names_the_common_root_without_a_prefix():
+    from symdesign.designs import closed_form
+    with pytest.raises(NotCoprimeError) as exc:
+        closed_form._check_pair([0.0, 1.0, -1.0], [1.0, -1.0], 0.0, TRACK, None)
+    assert str(exc.value).startswith("Np and Dr share the root q=1, so Np N1 + Dr Q1 = 1 has no solution")
