@@ -27,7 +27,7 @@ few that are not certified (near the limits, or of a lower degree than the struc
 run :func:`exact_check`, so every design gets exactly the single design's answer.  The
 figure reported (``sylvester_condition``) is the closed-form bound, or the exact
 condition number for the rows the exact check ran on: an upper bound on the Sylvester
-matrix's 2-norm condition number either way (the batch designs page of ``docs/``).
+matrix's 2-norm condition number either way (``docs/batch.md``).
 
 Examples
 --------
