@@ -4,20 +4,26 @@ The matrix exponential of a loop's companion matrix is written with functions th
 are *entire* in the coefficients, so one expression covers real, repeated and complex
 poles (docs/method.md §4):
 
-``coshsqrt(w)``
-    ``cosh(sqrt(w))`` — for ``w < 0`` this is ``cos(sqrt(-w))``.
-``sinhcsqrt(w)``
-    ``sinh(sqrt(w))/sqrt(w)`` — ``sin(sqrt(-w))/sqrt(-w)`` for ``w < 0``, 1 at 0.
-    Elementary form: ``sinc(I*sqrt(w))``.
-``expdd3(x, w)``
+``coshsqrt(w)``, ``coshsqrt(w, s)``
+    ``cosh(sqrt(w))`` — for ``w < 0`` this is ``cos(sqrt(-w))`` — times ``e^s``.
+``sinhcsqrt(w)``, ``sinhcsqrt(w, s)``
+    ``sinh(sqrt(w))/sqrt(w)`` — ``sin(sqrt(-w))/sqrt(-w)`` for ``w < 0``, 1 at 0 —
+    times ``e^s``.  Elementary form: ``e^s sinc(I*sqrt(w))``.
+``expdd3(x, w)``, ``expdd3(x, w, s)``
     ``(exp(x) - cosh(sqrt(w)) - x sinh(sqrt(w))/sqrt(w)) / (x**2 - w)``: the second
-    divided difference of ``exp`` at the nodes ``x, sqrt(w), -sqrt(w)``.  Entire in
-    ``(x, w)``: the quotient's 0/0 at ``x**2 = w`` (a pole of the cubic meeting one of
-    the quadratic factor's) is removable.
-``expdd4(xa, xb, w)``
+    divided difference of ``exp`` at the nodes ``x, sqrt(w), -sqrt(w)``, times ``e^s``.
+    Entire in ``(x, w)``: the quotient's 0/0 at ``x**2 = w`` (a pole of the cubic
+    meeting one of the quadratic factor's) is removable.
+``expdd4(xa, xb, w)``, ``expdd4(xa, xb, w, s)``
     ``(expdd3(xa, w) - expdd3(xb, w)) / (xa - xb)``: the third divided difference of
-    ``exp`` at ``xa, xb, sqrt(w), -sqrt(w)``, entire; it gives the ZOH input matrix
-    without the cancellation of ``A^{-1} (e^{AT} - I)`` at short sample times.
+    ``exp`` at ``xa, xb, sqrt(w), -sqrt(w)``, entire, times ``e^s``; it gives the ZOH
+    input matrix without the cancellation of ``A^{-1} (e^{AT} - I) B`` at short sample
+    times.
+
+The optional last argument ``s`` is a scale: the ZOH closed forms pass ``s = mT`` (the
+exponent of ``e^{mT}``) so that the product ``e^{mT} cosh(T sqrt(Delta))`` is one
+function value, representable whenever the product is, where ``e^{mT}`` alone
+underflows and ``cosh`` alone overflows (docs/numerics.md).
 ``cubicroot(a2, a1, a0)``
     A real root of ``s**3 + a2 s**2 + a1 s + a0`` (Cardano when one root is real, the
     trigonometric form when all three are).
@@ -25,7 +31,8 @@ poles (docs/method.md §4):
 Each is a SymPy :class:`~sympy.core.function.Function` with a ``rewrite("elementary")``
 that gives a form :func:`sympy.sympify` parses without this module, and a numeric
 implementation in :data:`NUMERIC` that is accurate where the elementary quotient
-loses all digits (by power series near the removable singularities).  The numerics
+loses all digits (divided differences split at the farthest nodes, power series
+where the nodes cluster: docs/numerics.md).  The numerics
 live in :mod:`~symdesign.symbolic.numeric` (numpy only, so evaluating a cached
 derivation needs no SymPy) and are re-exported here.
 
@@ -38,6 +45,8 @@ Examples
 >>> exact = (np.exp(y) - np.sinh(y) / y) / (2 * y)
 >>> bool(abs(NUMERIC["expdd3"](np.array(y), np.array(y * y)) - exact) < 1e-14 * exact)
 True
+>>> expdd3(sp.Symbol("x"), 0, 2).rewrite("elementary")
+(-x + exp(x) - 1)*exp(2)/x**2
 """
 
 from __future__ import annotations
@@ -49,69 +58,81 @@ from symdesign.symbolic.numeric import NUMERIC
 __all__ = ["coshsqrt", "sinhcsqrt", "expdd3", "expdd4", "cubicroot", "NUMERIC", "to_elementary"]
 
 
-class coshsqrt(sp.Function):
-    """``cosh(sqrt(w))``, entire in ``w``."""
+def _scale(args) -> sp.Expr:
+    """``e^s`` of a function's optional last argument ``s`` (1 without it)."""
+    return sp.exp(args[-1]) if len(args) > 0 else sp.S.One
 
-    nargs = 1
+
+def _scale_latex(printer, rest) -> str:
+    return "" if not rest else r"e^{%s}" % printer._print(rest[0])
+
+
+class coshsqrt(sp.Function):
+    """``e^s cosh(sqrt(w))``, entire in ``w`` (``s = 0`` without the second argument)."""
+
+    nargs = (1, 2)
 
     @classmethod
-    def eval(cls, w):
-        if w.is_zero:
+    def eval(cls, w, *scale):
+        if w.is_zero and not scale:
             return sp.S.One
 
-    def _eval_rewrite_as_elementary(self, w, **kwargs):
-        return sp.cosh(sp.sqrt(w))
+    def _eval_rewrite_as_elementary(self, w, *scale, **kwargs):
+        return _scale(scale) * sp.cosh(sp.sqrt(w))
 
     def fdiff(self, argindex=1):
-        (w,) = self.args
-        return sinhcsqrt(w) / 2
+        if argindex == 1:
+            return sinhcsqrt(*self.args) / 2
+        return self
 
     def _latex(self, printer):
-        return r"\cosh\sqrt{%s}" % printer._print(self.args[0])
+        return _scale_latex(printer, self.args[1:]) + r"\cosh\sqrt{%s}" % printer._print(self.args[0])
 
 
 class sinhcsqrt(sp.Function):
-    """``sinh(sqrt(w))/sqrt(w)``, entire in ``w``, 1 at ``w = 0``."""
+    """``e^s sinh(sqrt(w))/sqrt(w)``, entire in ``w``, ``e^s`` at ``w = 0``."""
 
-    nargs = 1
+    nargs = (1, 2)
 
     @classmethod
-    def eval(cls, w):
-        if w.is_zero:
+    def eval(cls, w, *scale):
+        if w.is_zero and not scale:
             return sp.S.One
 
-    def _eval_rewrite_as_elementary(self, w, **kwargs):
-        return sp.sinc(sp.I * sp.sqrt(w))
+    def _eval_rewrite_as_elementary(self, w, *scale, **kwargs):
+        return _scale(scale) * sp.sinc(sp.I * sp.sqrt(w))
 
     def _latex(self, printer):
         a = printer._print(self.args[0])
-        return r"\frac{\sinh\sqrt{%s}}{\sqrt{%s}}" % (a, a)
+        return _scale_latex(printer, self.args[1:]) + r"\frac{\sinh\sqrt{%s}}{\sqrt{%s}}" % (a, a)
 
 
 class expdd3(sp.Function):
-    """Second divided difference of ``exp`` at ``x, sqrt(w), -sqrt(w)``; entire."""
+    """``e^s`` times the second divided difference of ``exp`` at ``x, sqrt(w), -sqrt(w)``; entire."""
 
-    nargs = 2
+    nargs = (2, 3)
 
-    def _eval_rewrite_as_elementary(self, x, w, **kwargs):
-        return (sp.exp(x) - sp.cosh(sp.sqrt(w)) - x * sp.sinc(sp.I * sp.sqrt(w))) / (x**2 - w)
+    def _eval_rewrite_as_elementary(self, x, w, *scale, **kwargs):
+        return _scale(scale) * (sp.exp(x) - sp.cosh(sp.sqrt(w)) - x * sp.sinc(sp.I * sp.sqrt(w))) / (x**2 - w)
 
     def _latex(self, printer):
-        x, w = (printer._print(a) for a in self.args)
-        return r"\operatorname{exp}\left[%s, \pm\sqrt{%s}\right]" % (x, w)
+        x, w = (printer._print(a) for a in self.args[:2])
+        return _scale_latex(printer, self.args[2:]) + r"\operatorname{exp}\left[%s, \pm\sqrt{%s}\right]" % (x, w)
 
 
 class expdd4(sp.Function):
-    """Third divided difference of ``exp`` at ``xa, xb, sqrt(w), -sqrt(w)``; entire."""
+    """``e^s`` times the third divided difference of ``exp`` at ``xa, xb, sqrt(w), -sqrt(w)``; entire."""
 
-    nargs = 3
+    nargs = (3, 4)
 
-    def _eval_rewrite_as_elementary(self, xa, xb, w, **kwargs):
-        return (expdd3(xa, w).rewrite("elementary") - expdd3(xb, w).rewrite("elementary")) / (xa - xb)
+    def _eval_rewrite_as_elementary(self, xa, xb, w, *scale, **kwargs):
+        return _scale(scale) * (expdd3(xa, w).rewrite("elementary")
+                                - expdd3(xb, w).rewrite("elementary")) / (xa - xb)
 
     def _latex(self, printer):
-        xa, xb, w = (printer._print(a) for a in self.args)
-        return r"\operatorname{exp}\left[%s, %s, \pm\sqrt{%s}\right]" % (xa, xb, w)
+        xa, xb, w = (printer._print(a) for a in self.args[:3])
+        body = r"\operatorname{exp}\left[%s, %s, \pm\sqrt{%s}\right]" % (xa, xb, w)
+        return _scale_latex(printer, self.args[3:]) + body
 
 
 class cubicroot(sp.Function):

@@ -1,9 +1,20 @@
 """Numeric implementations of the entire functions of :mod:`~symdesign.symbolic.expfuncs`.
 
 numpy only (no SymPy): the printed closed forms a new parameter set evaluates call
-these, so evaluating a cached derivation never imports SymPy.  Each is accurate where
-the elementary quotient loses all digits (by power series near the removable
-singularities) and broadcasts over arrays, element by element exactly as for scalars.
+these, so evaluating a cached derivation never imports SymPy.  Every function
+broadcasts over arrays, element by element exactly as for scalars, and takes an
+optional *scale* ``s``: it returns ``e^s`` times the function, computed without forming
+``e^s`` or the unscaled value, so that ``e^{mT} cosh(T sqrt(Delta))`` is returned
+whenever it is representable even where ``e^{mT}`` underflows and ``cosh`` overflows
+(docs/numerics.md).
+
+The divided differences of ``exp`` (:func:`divided_difference`) are evaluated by a
+recursion that splits the two nodes farthest apart, ``f[x_0..x_n] = (f[x_1..x_n] -
+f[x_0..x_{n-1}]) / (x_n - x_0)``, until the nodes of a sub-problem lie within
+:data:`CLUSTER_RADIUS` of their mean ``c``; there ``e^c sum_k h_k(x - c)/(k + n - 1)!``
+(``h_k`` the complete homogeneous symmetric polynomials) converges fast.  No quotient
+has a small divisor, so coinciding, nearly coinciding and complex nodes all keep their
+digits.
 
 Examples
 --------
@@ -12,157 +23,149 @@ Examples
 0.5
 >>> float(NUMERIC["coshsqrt"](np.array(-np.pi ** 2)))        # cos(pi)
 -1.0
+>>> float(NUMERIC["coshsqrt"](np.array(1000.0 ** 2), np.array(-1000.5)))  # e^-1000.5 cosh(1000)
+0.30326532985631666
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 
-__all__ = ["NUMERIC"]
+__all__ = ["NUMERIC", "divided_difference", "CLUSTER_RADIUS"]
+
+#: Nodes within this distance of their mean are summed as a series (module docstring).
+CLUSTER_RADIUS = 1.0
+#: Series terms: for a radius <= 1 and up to four nodes, term 24 is below 1e-19 of the first.
+_SERIES_TERMS = 24
+_INV_FACT = [1.0 / math.factorial(k) for k in range(_SERIES_TERMS + 4)]
+_LN2 = math.log(2.0)
+#: Above this exponent the leaves are computed at a lower scale and multiplied back.
+_EXP_SAFE = 600.0
 
 
-def _coshsqrt_num(w):
-    w = np.asarray(w, dtype=float)
-    r = np.sqrt(np.abs(w))
-    return np.where(w >= 0, np.cosh(r), np.cos(r))
+def _f(x):
+    return np.asarray(x, dtype=float)
 
 
-def _sinhcsqrt_num(w):
-    w = np.asarray(w, dtype=float)
-    r = np.sqrt(np.abs(w))
-    safe = np.where(r == 0, 1.0, r)
-    # sinh(r)/r and sin(r)/r have no cancellation; only r == 0 needs its limit.
-    val = np.where(w >= 0, np.sinh(safe), np.sin(safe)) / safe
-    return np.where(r == 0, 1.0, val)
-
-
-_SERIES_TERMS = 70
-_INV_FACT = np.array([1.0 / math.factorial(k + 2) for k in range(_SERIES_TERMS)])
-
-
-def _terms(radius, offset: int, cap: int):
-    """How many series terms make ``(k+1) radius^k / (k+offset)!`` negligible (< 1e-18).
-
-    Element by element for an array of radii, so that each element of an array gets
-    the terms it would get alone: a batch evaluation equals the single ones bit for bit.
-    """
-    radius = np.asarray(radius, dtype=float)
-    out = np.full(radius.shape, cap)
-    open_ = np.ones(radius.shape, dtype=bool)
-    term = np.ones(radius.shape)
-    for k in range(1, cap):
-        term = term * (radius / (k + offset))
-        hit = open_ & ((k + 1) * term < 1e-18)
-        out = np.where(hit, k + 1, out)
-        open_ &= ~hit
-        if not open_.any():
-            break
-    return out
-
-
-def _expdd3_series(x, w):
-    """sum_k h_k(x, y, -y)/(k+2)!, with h_k(x, y, -y) = sum_{i+2j=k} x^i w^j."""
-    # Generating function 1/((1 - x t)(1 - w t^2)): h_k = x h_{k-1} + (w^(k/2) if k even).
-    h = np.ones_like(x)
-    wpow = np.ones_like(x)
-    total = h * _INV_FACT[0]
-    terms = _terms(np.maximum(np.abs(x), np.sqrt(np.abs(w))), 2, _SERIES_TERMS)
-    for k in range(1, int(np.max(terms, initial=1))):
-        h = x * h
-        if k % 2 == 0:
-            wpow = wpow * w
-            h = h + wpow
-        # Adding 0 leaves an element that needs no more terms exactly as it is.
-        total = total + np.where(k < terms, h * _INV_FACT[k], 0.0)
-    return total
-
-
-def _phi1(z):
-    """expm1(z)/z, 1 at 0."""
-    safe = np.where(z == 0, 1.0, z)
-    return np.where(z == 0, 1.0, np.expm1(safe) / safe)
-
-
-def _expdd3_num(x, w):
-    x, w = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(w, dtype=float))
-    y = np.sqrt(np.abs(w))
-    radius = np.maximum(np.abs(x), y)
-    if np.all(radius <= 4.0):
-        return _expdd3_series(x, w)
-    with np.errstate(all="ignore"):
-        # Closed form, fine away from x**2 = w.
-        closed = (np.exp(x) - _coshsqrt_num(w) - x * _sinhcsqrt_num(w)) / (x * x - w)
-        # Near x = +y (w > 0): (exp[x, y] - exp[y, -y]) / (x + y); x + y is large there.
-        near_plus = (np.exp(y) * _phi1(x - y) - _sinhcsqrt_num(w)) / (x + y)
-        near_minus = (np.exp(-y) * _phi1(x + y) - _sinhcsqrt_num(w)) / (x - y)
-        series = _expdd3_series(np.where(radius <= 4.0, x, 0.0), np.where(radius <= 4.0, w, 0.0))
-    out = closed
-    out = np.where((w > 0) & (np.abs(x - y) < 0.5), near_plus, out)
-    out = np.where((w > 0) & (np.abs(x + y) < 0.5), near_minus, out)
-    out = np.where(radius <= 4.0, series, out)
-    return out
-
-
-_SERIES4_TERMS = 90
-_INV_FACT4 = np.array([1.0 / math.factorial(k + 3) for k in range(_SERIES4_TERMS)])
-
-
-def _expdd4_series(xa, xb, w):
-    """exp[xa, xb, y, -y] = e^c sum_k h_k(nodes - c)/(k+3)!, c the nodes' mean.
-
-    h_k obeys h_k = e1 h_{k-1} - e2 h_{k-2} + e3 h_{k-3} - e4 h_{k-4}, with e_i the
-    elementary symmetric polynomials of the shifted nodes, all real.
-    """
-    c = (xa + xb) / 4.0
-    a, b = xa - c, xb - c
-    sA, pA = a + b, a * b
-    s2, p2 = -2.0 * c, c * c - w          # the pair y - c, -y - c
-    e1, e2 = sA + s2, pA + p2 + sA * s2
-    e3, e4 = sA * p2 + pA * s2, pA * p2
-    h = [np.ones_like(xa), e1.copy()]
-    h.append(e1 * h[1] - e2 * h[0])
-    h.append(e1 * h[2] - e2 * h[1] + e3 * h[0])
-    total = sum(h[k] * _INV_FACT4[k] for k in range(4))
-    hm4, hm3, hm2, hm1 = h
-    terms = _terms(np.maximum.reduce([np.abs(a), np.abs(b), np.abs(c) + np.sqrt(np.abs(w))]), 3,
-                   _SERIES4_TERMS)
-    for k in range(4, max(4, int(np.max(terms, initial=4)))):
-        hk = e1 * hm1 - e2 * hm2 + e3 * hm3 - e4 * hm4
-        total = total + np.where(k < terms, hk * _INV_FACT4[k], 0.0)
-        hm4, hm3, hm2, hm1 = hm3, hm2, hm1, hk
+def _series(nodes: list[np.ndarray]) -> np.ndarray:
+    """``exp[nodes]`` by its series about the nodes' mean (complex arrays)."""
+    n = len(nodes)
+    c = sum(nodes) / n
+    shifted = [x - c for x in nodes]
+    first = shifted[0]
+    H = [np.ones_like(first)]
+    for _ in range(1, _SERIES_TERMS):
+        H.append(H[-1] * first)
+    for xj in shifted[1:]:
+        for k in range(1, _SERIES_TERMS):
+            H[k] = H[k] + xj * H[k - 1]
+    total = H[_SERIES_TERMS - 1] * _INV_FACT[_SERIES_TERMS - 1 + n - 1]
+    for k in range(_SERIES_TERMS - 2, -1, -1):         # smallest terms first
+        total = total + H[k] * _INV_FACT[k + n - 1]
     return np.exp(c) * total
 
 
-def _expdd4_num(xa, xb, w):
-    xa, xb, w = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (xa, xb, w)))
-    c = (xa + xb) / 4.0
-    y = np.sqrt(np.abs(w))
-    spread = np.maximum.reduce([np.abs(xa - c), np.abs(xb - c), np.abs(c) + y])
-    small = spread <= 8.0
-    if np.all(small):
-        return _expdd4_series(xa, xb, w)
+_PAIRS = {n: list(itertools.combinations(range(n), 2)) for n in range(2, 6)}
+
+
+def _dd(nodes: list[np.ndarray]) -> np.ndarray:
+    """Divided difference of ``exp`` at complex ``nodes`` (same shapes); see the module docstring."""
+    n = len(nodes)
+    if n == 1:
+        return np.exp(nodes[0])
+    c = sum(nodes) / n
+    radius = np.maximum.reduce([np.abs(x - c) for x in nodes])
+    near = radius <= CLUSTER_RADIUS
+    out = np.zeros(np.shape(c), dtype=complex)
+    if np.any(near):
+        out = np.where(near, _series(nodes), out)
+    if not np.all(near):
+        pairs = _PAIRS[n]
+        dist = np.stack([np.abs(nodes[i] - nodes[j]) for i, j in pairs], axis=-1)
+        pick = np.argmax(dist, axis=-1)
+        # Order the nodes so that the farthest pair comes first and last.
+        perms = np.array([[i, *[k for k in range(n) if k not in (i, j)], j] for i, j in pairs])
+        stacked = np.stack(nodes, axis=-1)
+        ordered = np.take_along_axis(stacked, perms[pick], axis=-1)
+        xs = [ordered[..., k] for k in range(n)]
+        rec = (_dd(xs[1:]) - _dd(xs[:-1])) / np.where(near, 1.0, xs[-1] - xs[0])
+        out = np.where(near, out, rec)
+    return out
+
+
+def divided_difference(nodes, scale=0.0) -> np.ndarray:
+    """``e^scale exp[nodes]``: the divided difference of ``exp`` at ``nodes`` (a list of
+    real or complex arrays, broadcast together), times ``e^scale``; complex.
+
+    Where ``scale + max Re(node)`` is above 600 the leaves are computed 600 lower and
+    the result multiplied back, so a representable result never overflows on the way.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(float(divided_difference([0.0, 0.0]).real), 15)            # exp'(0)
+    1.0
+    >>> x = divided_difference([np.array([1.0, 1.0]), np.array([1.0, 1.0 + 1e-9])])
+    >>> bool(np.allclose(x.real, np.e, rtol=1e-8))
+    True
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(x, dtype=complex) for x in nodes),
+                                 np.asarray(scale, dtype=float))
+    scale = arrays[-1]
+    top = scale + np.maximum.reduce([x.real for x in arrays[:-1]])
+    lift = np.where(np.isfinite(top), np.maximum(top - _EXP_SAFE, 0.0), 0.0)
     with np.errstate(all="ignore"):
-        diff = np.where(xa == xb, 1.0, xa - xb)
-        quotient = (_expdd3_num(xa, w) - _expdd3_num(xb, w)) / diff
-        # xa close to xb, far from +-y: (g(y) - g(-y)) / (2y) with g(z) = exp[xa, xb, z],
-        # g(z) = (exp[xa, xb] - exp[xb, z]) / (xa - z); complex where w < 0.
-        yc = np.sqrt(w.astype(complex))
-        yc = np.where(yc == 0, 1.0, yc)
-        e_ab = np.exp(xb) * _phi1(xa - xb)
+        shifted = [x + (scale - lift) for x in arrays[:-1]]
+        val = _dd(shifted)
+        half = np.exp(lift / 2.0)
+        return val * half * half
 
-        def g(z):
-            d = xb - z
-            e_bz = np.exp(z) * np.where(d == 0, 1.0, np.expm1(d) / np.where(d == 0, 1.0, d))
-            return (e_ab - e_bz) / (xa - z)
 
-        paired = ((g(yc) - g(-yc)) / (2.0 * yc)).real
-        series = _expdd4_series(np.where(small, xa, 0.0), np.where(small, xb, 0.0),
-                                np.where(small, w, 0.0))
-    close_pair = np.abs(xa - xb) < 0.25 * spread
-    out = np.where(close_pair, paired, quotient)
-    return np.where(small, series, out)
+def _root(w):
+    """``sqrt(w)`` as a complex array: real for ``w >= 0``, imaginary for ``w < 0``."""
+    w = np.asarray(w, dtype=float)
+    r = np.sqrt(np.abs(w))
+    return np.where(w >= 0, r + 0j, 1j * r)
+
+
+def _coshsqrt_num(w, s=0.0):
+    """``e^s cosh(sqrt(w))`` (``e^s cos(sqrt(-w))`` for ``w < 0``)."""
+    w, s = np.broadcast_arrays(_f(w), _f(s))
+    r = np.sqrt(np.abs(w))
+    with np.errstate(all="ignore"):
+        plain = np.exp(s) * np.where(w >= 0, np.cosh(r), np.cos(r))
+        scaled = np.exp(s + r - _LN2) + np.exp(s - r - _LN2)
+    fine = (np.abs(s) < 700.0) & ((w < 0) | (r < 700.0))
+    return np.where(fine, plain, np.where(w >= 0, scaled, plain))
+
+
+def _sinhcsqrt_num(w, s=0.0):
+    """``e^s sinh(sqrt(w))/sqrt(w)`` (``e^s`` at ``w = 0``, ``sin`` for ``w < 0``)."""
+    w, s = np.broadcast_arrays(_f(w), _f(s))
+    r = np.sqrt(np.abs(w))
+    safe = np.where(r == 0, 1.0, r)
+    with np.errstate(all="ignore"):
+        # sinh(r)/r and sin(r)/r have no cancellation; only r == 0 needs its limit.
+        val = np.where(w >= 0, np.sinh(safe), np.sin(safe)) / safe
+        plain = np.exp(s) * np.where(r == 0, 1.0, val)
+        scaled = (np.exp(s + r - _LN2) - np.exp(s - r - _LN2)) / safe
+    fine = (np.abs(s) < 700.0) & ((w < 0) | (r < 700.0))
+    return np.where(fine | (w < 0) | (r < 1.0), plain, scaled)
+
+
+def _expdd3_num(x, w, s=0.0):
+    """``e^s exp[x, sqrt(w), -sqrt(w)]`` (real)."""
+    y = _root(w)
+    return divided_difference([x, y, -y], s).real
+
+
+def _expdd4_num(xa, xb, w, s=0.0):
+    """``e^s exp[xa, xb, sqrt(w), -sqrt(w)]`` (real)."""
+    y = _root(w)
+    return divided_difference([xa, xb, y, -y], s).real
 
 
 def _cubicroot_num(a2, a1, a0):
@@ -179,15 +182,38 @@ def _cubicroot_num(a2, a1, a0):
         arg = np.clip(3.0 * Q / (2.0 * Pn) * np.sqrt(-3.0 / Pn), -1.0, 1.0)
         three = 2.0 * np.sqrt(-Pn / 3.0) * np.cos(np.arccos(arg) / 3.0)
     t = np.where((D >= 0) | (P >= 0), one, three)
-    r = t - a2 / 3.0
-    # Guarded Newton polish: the ZOH forms need a small residual char(r), not an exact r.
-    for _ in range(3):
+    # Where P^3/27 and Q^2/4 cancel (a root far from the other two, D of the wrong sign)
+    # Cardano's root can be wrong: start Newton also from the far and the near root's
+    # asymptotes and keep the start whose polished residual is smallest.
+    with np.errstate(all="ignore"):
+        safe2 = np.where(a2 == 0, 1.0, a2)
+        safe1 = np.where(a1 == 0, 1.0, a1)
+        starts = [t - a2 / 3.0, -a2 + a1 / safe2, -a0 / safe1]
+    best_r, best_f = None, None
+    for r in starts:
+        r = _newton(np.where(np.isfinite(r), r, 0.0), a2, a1, a0)
+        ar = np.abs(r)
+        with np.errstate(all="ignore"):
+            # The residual relative to the size of the cubic's terms at r.
+            f = np.abs(((r + a2) * r + a1) * r + a0) / (((ar + np.abs(a2)) * ar + np.abs(a1)) * ar
+                                                        + np.abs(a0) + 1e-300)
+        if best_r is None:
+            best_r, best_f = r, f
+        else:
+            better = f < best_f
+            best_r, best_f = np.where(better, r, best_r), np.where(better, f, best_f)
+    return best_r
+
+
+def _newton(r, a2, a1, a0, steps: int = 6):
+    """Guarded Newton polish of a root of the cubic: the ZOH forms need a small residual."""
+    for _ in range(steps):
         f = ((r + a2) * r + a1) * r + a0
         df = (3.0 * r + 2.0 * a2) * r + a1
         with np.errstate(all="ignore"):
             step = np.where(df != 0, f / np.where(df != 0, df, 1.0), 0.0)
-        cand = r - step
-        fc = ((cand + a2) * cand + a1) * cand + a0
+            cand = r - step
+            fc = ((cand + a2) * cand + a1) * cand + a0
         r = np.where(np.isfinite(cand) & (np.abs(fc) < np.abs(f)), cand, r)
     return r
 

@@ -1,0 +1,168 @@
+"""The zero-order hold of a 2nd- or 3rd-order transfer function, from the cached closed forms.
+
+:func:`c2d_zoh` evaluates the closed forms of :func:`symdesign.symbolic.discretize.zoh`
+for ``b0 / (s^n + den[0] s^{n-1} + ... + den[-1])``, ``n = 2, 3``: the same entire,
+scaled functions the designs use (docs/numerics.md), so repeated, nearly repeated and
+complex poles, short sample times and widely spread poles keep their digits.  The
+printed evaluator of each order is derived once (SymPy, on a miss) and kept in the
+derivation cache (:mod:`symdesign.symbolic.cache`), keyed by the symbolic side's
+source hash; evaluating it needs numpy only.
+
+Examples
+--------
+>>> Np, Dp = c2d_zoh(1.0, [3.0, 2.0], 0.1)              # 1 / ((s + 1)(s + 2))
+>>> [round(c, 9) for c in Np], [round(c, 9) for c in Dp]
+([0.0, 0.004527959, 0.004097066], [1.0, -1.723568171, 0.740818221])
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+
+from symdesign.errors import ParameterError
+
+__all__ = ["c2d_zoh"]
+
+_CHECK_PREFIX = "def zoh("
+
+
+def _check(payload: dict[str, Any]) -> str | None:
+    ev = payload.get("evaluator")
+    if not (isinstance(ev, str) and ev.startswith(_CHECK_PREFIX)):
+        return "has an evaluator that is not the printed zoh()"
+    return None
+
+
+def _source(order: int) -> str:
+    """Print the numeric evaluator of the closed-form ZOH of ``order`` (SymPy)."""
+    import sympy as sp
+    from sympy.printing.numpy import NumPyPrinter
+
+    from symdesign.symbolic.discretize import zoh
+    b0, T = sp.Symbol("b0", real=True), sp.Symbol("T", real=True)
+    den = [sp.Symbol(f"a{order - 1 - k}", real=True) for k in range(order)]
+    defs, Np, Dp = zoh(b0, den, T)
+    printer = NumPyPrinter({"allow_unknown_functions": True, "fully_qualified_modules": True})
+    lines = [f"def zoh(b0, {', '.join(a.name for a in den)}, T):"]
+    for sym, expr in defs.items:
+        lines.append(f"    {sym.name} = {printer.doprint(expr)}")
+    lines.append("    return ([" + ", ".join(printer.doprint(c) for c in Np) + "], ["
+                 + ", ".join(printer.doprint(c) for c in Dp) + "])")
+    return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def _evaluator(order: int):
+    from symdesign.symbolic import cache
+    from symdesign.symbolic.numeric import NUMERIC
+    key = f"c2d-zoh{order}-{cache.source_hash()}"
+    path = cache.cache_dir() / f"{key}.json"
+    stored = cache.read_entry(path, key=key, source=cache.source_hash(), check=_check)
+    if stored is None:
+        stored = {"evaluator": _source(order)}
+        cache.write_entry(path, key=key, source=cache.source_hash(), payload=stored)
+    namespace: dict[str, Any] = {"numpy": np, **NUMERIC}
+    exec(compile(stored["evaluator"], f"<symdesign zoh{order}>", "exec"), namespace)
+    return namespace["zoh"]
+
+
+def _as_array(name: str, value: Any) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"c2d_zoh: {name} = {value!r} is not a number or an array of numbers") from None
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"c2d_zoh: {name} = {value!r} is not finite; give finite numbers")
+    return arr
+
+
+def _worst_exponent(den: list[np.ndarray], T: np.ndarray, bad: np.ndarray) -> float:
+    """The largest ``Re(pole) T`` among the elements where the result is not finite."""
+    rows = np.stack([np.broadcast_to(d, bad.shape) for d in den], axis=-1)[bad]
+    Ts = np.broadcast_to(T, bad.shape)[bad]
+    return max(float(np.max(np.roots([1.0, *row]).real)) * t for row, t in zip(rows, Ts))
+
+
+def c2d_zoh(b0, den, T) -> tuple[list, list]:
+    """Zero-order-hold discretization of ``b0 / (s^n + den[0] s^{n-1} + ... + den[-1])``.
+
+    Parameters
+    ----------
+    b0
+        The numerator constant (a number or an array).
+    den
+        The denominator's coefficients below the leading 1, descending powers of ``s``:
+        two (``n = 2``) or three (``n = 3``), each a number or an array.
+    T
+        The sample time (> 0; a number or an array).
+
+    Returns
+    -------
+    Np, Dp
+        The coefficients of ``Np(q)`` and ``Dp(q)``, ``q = z^-1``, ascending powers of
+        ``q`` (``Np[0] = 0``, ``Dp[0] = 1``): ``P(q) = Np(q) / Dp(q)``.  Python floats
+        when every input is a number; else arrays of the inputs' broadcast shape.
+
+    Raises
+    ------
+    ParameterError
+        ``den`` does not have 2 or 3 coefficients, an input is not finite, ``T <= 0``, or
+        the discretization is not representable as floats (a pole with ``Re(p) T``
+        above about 709, whose ``e^{pT}`` overflows).
+
+    Examples
+    --------
+    A double pole (``Delta = 0``) and a pole 1000 times slower than a pair, at a
+    sample time where ``e^{mT}`` underflows and ``cosh`` overflows:
+
+    >>> Np, Dp = c2d_zoh(36.0, [12.0, 36.0], 0.5)          # 36 / (s + 6)^2
+    >>> bool(Dp[1] == -2 * np.exp(-3.0)), bool(Dp[2] == np.exp(-6.0))
+    (True, True)
+    >>> Np, Dp = c2d_zoh(1000.0, [1001.0, 1000.0], 2.0)    # 1000 / ((s + 1)(s + 1000))
+    >>> [round(c, 9) for c in Dp]
+    [1.0, -0.135335283, 0.0]
+    >>> c2d_zoh([1.0, 4.0], [[2.0, 4.0], 4.0], 0.1)[1][1]     # arrays broadcast
+    array([-1.78259751, -1.63746151])
+    >>> c2d_zoh(1.0, [-400.0, 1.0], 2.0)   # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.errors.ParameterError: c2d_zoh: the ZOH of this system is not representable ... Re(p) T = 800 ...
+    """
+    if isinstance(den, (str, bytes)) or not hasattr(den, "__len__"):
+        raise ParameterError(f"c2d_zoh: den = {den!r} is not a list of 2 or 3 coefficients")
+    order = len(den)
+    if order not in (2, 3):
+        raise ParameterError(f"c2d_zoh: den has {order} coefficients; the closed forms are of "
+                             "orders 2 and 3, so give 2 or 3 (below the leading 1)")
+    b0a = _as_array("b0", b0)
+    dens = [_as_array(f"den[{k}]", d) for k, d in enumerate(den)]
+    Ta = _as_array("T", T)
+    if np.any(Ta <= 0):
+        raise ParameterError(f"c2d_zoh: T = {T!r} must be > 0")
+    scalar = all(a.ndim == 0 for a in (b0a, Ta, *dens))
+    shape = np.broadcast_shapes(b0a.shape, Ta.shape, *(d.shape for d in dens))
+    with np.errstate(all="ignore"):
+        Np, Dp = _evaluator(order)(b0a, *dens, Ta)
+    Np = [np.broadcast_to(np.asarray(c, dtype=float), shape) for c in Np]
+    Dp = [np.broadcast_to(np.asarray(c, dtype=float), shape) for c in Dp]
+    bad_np = [k for k, c in enumerate(Np) if not np.all(np.isfinite(c))]
+    bad_dp = [k for k, c in enumerate(Dp) if not np.all(np.isfinite(c))]
+    if bad_np or bad_dp:
+        bad = ~np.all([np.isfinite(c) for c in Np + Dp], axis=0)
+        names = ", ".join([f"Dp[{k}]" for k in bad_dp] + [f"Np[{k}]" for k in bad_np])
+        worst = _worst_exponent(dens, Ta, bad)
+        if worst > 700.0:
+            raise ParameterError(
+                f"c2d_zoh: the ZOH of this system is not representable as floats: {names} "
+                f"overflow, since a pole p has Re(p) T = {worst:.4g} (e^{{pT}} overflows above "
+                "about 709); shorten T or check the poles")
+        raise ParameterError(  # pragma: no cover  (no such case is known)
+            f"c2d_zoh: {names} of the ZOH are not finite although every pole has Re(p) T <= "
+            f"{worst:.4g}: an intermediate of the closed forms overflowed (coefficients near the "
+            "float limit?)")
+    if scalar:
+        return [float(c) for c in Np], [float(c) for c in Dp]
+    return [np.array(c) for c in Np], [np.array(c) for c in Dp]
