@@ -36,6 +36,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_codegen.py
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_batch.py
+	$(BIN)/python benchmarks/bench_c2d.py
 	$(BIN)/python benchmarks/bench_startup.py
 
 clean:

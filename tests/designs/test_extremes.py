@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import symdesign
@@ -29,7 +30,15 @@ def test_extreme_values_are_one_line_errors(capsys, config, override):
     assert err.count("\n") == 1 and err.startswith("symdesign: error: ") and "Traceback" not in err
 
 
-@pytest.mark.parametrize("override", ["design.settling_time=1e300", "design.Pv=1e-9"])
+def test_a_very_slow_pole_settles_when_it_should():
+    # Pv = 1e-9 leaves a pole at -1.09e-9 rad/s: the scaled ZOH forms keep the step
+    # response finite, so it settles (2 %) at ln(50) / 1.09e-9 s instead of overflowing.
+    d = symdesign.design(symdesign.load_config(VEL, ["design.Pv=1e-9"]))
+    slow = float(np.max(np.roots(d.Tf_den).real))
+    assert d.achieved["settling_time"] == pytest.approx(math.log(50.0) / -slow, rel=1e-3)
+
+
+@pytest.mark.parametrize("override", ["design.settling_time=1e300"])
 def test_a_loop_that_does_not_settle_is_said_so_not_nan(capsys, override):
     assert main(["design", VEL, "--set", override]) == 0
     out = capsys.readouterr().out

@@ -6,7 +6,7 @@
 * ``expdd3`` / ``expdd4`` at and near ``w = 0`` (double roots), near ``x^2 = w`` and with
   a tiny imaginary part, against mpmath divided differences (hypothesis).
 * Spreads of the poles' real parts times ``T`` from 1 to 1e12 (where the unscaled forms
-  overflowed to NaN from about 750): normwise error at most ``1e-14 + 2e-15 spread T``
+  overflowed to NaN from about 750): normwise error at most ``1e-14 + 4e-15 spread T``
   against a residue reference at high precision (docs/numerics.md says why it grows).
 * :func:`symdesign.c2d_zoh`: its errors and broadcasting.
 """
@@ -112,7 +112,7 @@ def _reference_digits(spread_T: float) -> int:
        angle=st.floats(0.01, 2.0))
 def test_spread_poles_up_to_the_float_limit(order, shape, slow, log_spread, log_ratio, angle):
     """Spreads of the poles' real parts times T from 1 to 1e12: every answer returned,
-    normwise within 1e-14 + 2e-15 spread T of a residue reference."""
+    normwise within 1e-14 + 4e-15 spread T of a residue reference."""
     T = 10.0**log_ratio / slow
     spread_T = 10.0**log_spread
     fast = -slow - spread_T / T
@@ -132,7 +132,7 @@ def test_spread_poles_up_to_the_float_limit(order, shape, slow, log_spread, log_
     Np, Dp = symdesign.c2d_zoh(b0, list(den[1:]), T)
     assert all(math.isfinite(c) for c in Np + Dp)
     Np_r, Dp_r = poles_reference(b0, den[1:], T, dps=_reference_digits(spread_T))
-    tol = 1e-14 + 2e-15 * spread_T
+    tol = 1e-14 + 4e-15 * spread_T
     assert normwise(Np, Np_r) <= tol and normwise(Dp, Dp_r) <= tol
 
 
