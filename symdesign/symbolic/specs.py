@@ -5,9 +5,12 @@ Settling time and overshoot (the thesis's eqs. 2.21, 2.22)::
     zeta = sqrt(ln(PO)^2 / (ln(PO)^2 + pi^2))
     wn   = -ln(PO sqrt(1 - zeta^2)) / (zeta Ts)
 
-Eq. (2.22) is a 5 % band formula, not the 2 % band the thesis states (docs/method.md §2):
-it is reproduced as printed, and the settling time the design achieves is measured
-separately (:func:`symdesign.designs.tuning.step_metrics`).  The target is
+Eq. (2.22) is the envelope bound ``e^{-zeta wn t} / sqrt(1 - zeta^2) = delta`` with the
+band ``delta`` set equal to the overshoot ``PO``, not the 2 % band the thesis states
+(docs/method.md §2): a 5 % band only at 5 % overshoot.  Placed this way, the prototype
+settles (2 %) in 0.63 Ts at 1 % overshoot, 1.25 Ts at 5 % and 2.2 Ts at 20 %.  It is
+reproduced as printed, and the settling time the design achieves is measured
+separately (:func:`symdesign.designs.tuning.second_order_step_metrics`).  The target is
 ``s^2 + 2 zeta wn s + wn^2`` (eq. 2.20 misprints ``zeta wn s``).
 
 ITAE: :data:`ITAE_COEFFICIENTS` is the standard table of optimum step-response
