@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 083c551dba4131803b2f8d36ca753d2521835d6196da165e3d2a8817b9469ff9.
+ * Derivation hash: d26eea3e35552088; spec hash: f363f89ff1dbf595270f0d2c1e8640d7bbe50874eb2f838029057733781b3d1a.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 083c551dba4131803b2f8d36ca753d2521835d6196da165e3d2a8817b9469ff9.
+Derivation hash: d26eea3e35552088; spec hash: f363f89ff1dbf595270f0d2c1e8640d7bbe50874eb2f838029057733781b3d1a.
 
 Design parameters::
 

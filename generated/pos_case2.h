@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: bef4a1ad2862136e2df3b614d7f6848305d96041f3c82d908650493146e3e5b1.
+ * Derivation hash: d26eea3e35552088; spec hash: ccf904ff2f925296a082462df1c10fbccc476198b5e81b4b8610344cf88e114c.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: bef4a1ad2862136e2df3b614d7f6848305d96041f3c82d908650493146e3e5b1.
+Derivation hash: d26eea3e35552088; spec hash: ccf904ff2f925296a082462df1c10fbccc476198b5e81b4b8610344cf88e114c.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
+ * Derivation hash: d26eea3e35552088; spec hash: 43930ee8fb91376c810c0dd8b3b02404aa9a2efc04125541fc1cf2fc72522737.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 73bcaba7e6d424cc80fb9f3444f369e3b386155612e28cdad093d86e94618002.
+Derivation hash: d26eea3e35552088; spec hash: 43930ee8fb91376c810c0dd8b3b02404aa9a2efc04125541fc1cf2fc72522737.
 
 Design parameters::
 
@@ -51,12 +51,12 @@ class Controller:
     U_MAX: float | None = None
     C_MAX: float | None = None
     N1_0: float = 2.145523844954053
-    N1_1: float = -1.2093804019038634
-    N2_0: float = -1.4908471497504632
-    N2_1: float = 0.03929879247804129
-    N2_2: float = 0.01785567515708593
-    Dc_1: float = 1.0769677112440161
-    Dc_2: float = 0.2933763668207383
+    N1_1: float = -1.2093804019038628
+    N2_0: float = -1.4908471497506341
+    N2_1: float = 0.03929879247804438
+    N2_2: float = 0.017855675157088094
+    Dc_1: float = 1.0769677112441498
+    Dc_2: float = 0.29337636682077073
     K_0: float = 1.5091860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 44143b3d4b25f965492aa4e006d0c38a444ef349766e1ea065a3de51aec8b711.
+ * Derivation hash: d26eea3e35552088; spec hash: d7cb6c02e4b370e7eda0f36092b5e09d5bfd60cd2876a1fa3c917e548b237a57.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

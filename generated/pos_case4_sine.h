@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
+ * Derivation hash: d26eea3e35552088; spec hash: 543d8f1ffb113e243e20ce9ba447258724793503b53260340bd5e4a7e8418bd8.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

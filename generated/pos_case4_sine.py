@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 1b063efec95121fc39581333dcbc8288cf2a9135eea19d117f28f76b67265fda.
+Derivation hash: d26eea3e35552088; spec hash: 543d8f1ffb113e243e20ce9ba447258724793503b53260340bd5e4a7e8418bd8.
 
 Design parameters::
 
@@ -50,13 +50,13 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 2.2643903849616627
-    N1_1: float = -1.236772727624919
-    N2_0: float = 0.3600544076070692
-    N2_1: float = -0.0236580641302172
-    N2_2: float = -0.007632022405045438
-    Dc_1: float = -0.2580667088525487
-    Dc_2: float = -0.04260359526853031
+    N1_0: float = 2.2643903849616605
+    N1_1: float = -1.2367727276249183
+    N2_0: float = 0.3600544076070653
+    N2_1: float = -0.02365806413021639
+    N2_2: float = -0.007632022405045432
+    Dc_1: float = -0.2580667088525456
+    Dc_2: float = -0.04260359526853054
     K_0: float = 0.9491860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

@@ -36,12 +36,12 @@
  */
 #include "pos_case4_step.h"
 
-static const double pos_case4_step_N1_0 = 1.0280940169507278;
-static const double pos_case4_step_N2_0 = 0.3600544076070692;
-static const double pos_case4_step_N2_1 = -0.0236580641302172;
-static const double pos_case4_step_N2_2 = -0.007632022405045438;
-static const double pos_case4_step_Dc_1 = -0.2580667088525487;
-static const double pos_case4_step_Dc_2 = -0.04260359526853031;
+static const double pos_case4_step_N1_0 = 1.0280940169507269;
+static const double pos_case4_step_N2_0 = 0.3600544076070653;
+static const double pos_case4_step_N2_1 = -0.02365806413021639;
+static const double pos_case4_step_N2_2 = -0.007632022405045432;
+static const double pos_case4_step_Dc_1 = -0.2580667088525456;
+static const double pos_case4_step_Dc_2 = -0.04260359526853054;
 static const double pos_case4_step_K_0 = 0.9491860457477533;
 static const double pos_case4_step_K_1 = 532.0298635732316;
 static const double pos_case4_step_Pv = 50.975;

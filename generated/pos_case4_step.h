@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: baf9cb8ba13d925f715da16e7095b88d4d25b22166a9b3dbebd61541b32867bc.
+ * Derivation hash: d26eea3e35552088; spec hash: 4beb27d659662420080d79bbafd65c2c2f199e966e7dd753a4814371a6afd0ad.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: baf9cb8ba13d925f715da16e7095b88d4d25b22166a9b3dbebd61541b32867bc.
+Derivation hash: d26eea3e35552088; spec hash: 4beb27d659662420080d79bbafd65c2c2f199e966e7dd753a4814371a6afd0ad.
 
 Design parameters::
 
@@ -50,12 +50,12 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 1.0280940169507278
-    N2_0: float = 0.3600544076070692
-    N2_1: float = -0.0236580641302172
-    N2_2: float = -0.007632022405045438
-    Dc_1: float = -0.2580667088525487
-    Dc_2: float = -0.04260359526853031
+    N1_0: float = 1.0280940169507269
+    N2_0: float = 0.3600544076070653
+    N2_1: float = -0.02365806413021639
+    N2_2: float = -0.007632022405045432
+    Dc_1: float = -0.2580667088525456
+    Dc_2: float = -0.04260359526853054
     K_0: float = 0.9491860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

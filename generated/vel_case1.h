@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 59f7fbeabfdd3f64bcf4c2cad699ec3b5a186c873c068636d120f64da62d1ae0.
+ * Derivation hash: d26eea3e35552088; spec hash: 786f51190a61320109d2e823139d93d91a9b86f2b8d21c9129dde14989cf918f.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 59f7fbeabfdd3f64bcf4c2cad699ec3b5a186c873c068636d120f64da62d1ae0.
+Derivation hash: d26eea3e35552088; spec hash: 786f51190a61320109d2e823139d93d91a9b86f2b8d21c9129dde14989cf918f.
 
 Design parameters::
 

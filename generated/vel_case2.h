@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 3650568a315d57741ead5a61fa36c6ca2a910e0e2c35ef2b2c795e1ec5fce0d7.
+ * Derivation hash: d26eea3e35552088; spec hash: a3d8f04002a654cabf1060aadeaf3aad6555374c0ac8d4daf286db632ac8f8f6.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

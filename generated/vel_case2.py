@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: 3650568a315d57741ead5a61fa36c6ca2a910e0e2c35ef2b2c795e1ec5fce0d7.
+Derivation hash: d26eea3e35552088; spec hash: a3d8f04002a654cabf1060aadeaf3aad6555374c0ac8d4daf286db632ac8f8f6.
 
 Design parameters::
 

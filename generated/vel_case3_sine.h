@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: cc4ec1d367e2dce35c9016daade2de77b9440412bd18414a7c82dc8d9f0c3267.
+ * Derivation hash: d26eea3e35552088; spec hash: 2bea5a89153a8c3e53bbcf589809a78a19239d3914ed404a61a379a3166e265a.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 77cf6ba806398322; spec hash: cc4ec1d367e2dce35c9016daade2de77b9440412bd18414a7c82dc8d9f0c3267.
+Derivation hash: d26eea3e35552088; spec hash: 2bea5a89153a8c3e53bbcf589809a78a19239d3914ed404a61a379a3166e265a.
 
 Design parameters::
 
@@ -49,11 +49,11 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 4.735678362761004
-    N1_1: float = -2.6007547634343005
-    N2_0: float = 0.9788568204222318
-    N2_1: float = -0.034449892676806676
-    Dc_1: float = 0.19159738978985352
+    N1_0: float = 4.735678362761008
+    N1_1: float = -2.6007547634343022
+    N2_0: float = 0.9788568204222325
+    N2_1: float = -0.0344498926768067
+    Dc_1: float = 0.19159738978985333
     K_0: float = 0.9024
     Pv: float = 50.975
     Ti: float = 0.0005

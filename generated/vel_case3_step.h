@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 01077f7c01bc487da014a5aa83a899af480e98a5477d2ff0f58f2bfef02b4f02.
+ * Derivation hash: d26eea3e35552088; spec hash: 460eb4555ca2291a19b4004239d0dbda5fabb5c4cf587225264e0e9d41a65ea3.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: f04df04278a9f6029be30097d70e17fd672bcdbedb36da4980e1e72d6fa059de.
+ * Derivation hash: d26eea3e35552088; spec hash: df81bba339cf4db0a4d0bccd40a45acd6c970cb4e2f0241d3c39bb94bd1cacf1.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

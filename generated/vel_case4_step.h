@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 77cf6ba806398322; spec hash: 99193b3be4105a8eaa693e55ab515cf626d5402be4ee759b6c78d0fbb2836e1a.
+ * Derivation hash: d26eea3e35552088; spec hash: 4a8050ee23ebcad9eefae372995343456694c5a71c9302a59020f31c73eb1375.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
