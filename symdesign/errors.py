@@ -17,6 +17,7 @@ __all__ = [
     "UnplaceableLoopError",
     "UnknownQuantityError",
     "QuantizationError",
+    "ToolError",
 ]
 
 
@@ -59,3 +60,8 @@ class UnknownQuantityError(SymdesignError, KeyError):
 class QuantizationError(ParameterError):
     """The controller as stored (``[codegen]`` precision and realization) would make the closed
     loop unstable, though the design is stable (:mod:`symdesign.codegen.quantization`)."""
+
+
+class ToolError(SymdesignError, RuntimeError):
+    """A program symdesign runs is missing or failed (the C compiler that builds an FMU's
+    binary, ``generate --lang fmu``)."""
