@@ -38,7 +38,7 @@ from symdesign.errors import ConfigError, QuantizationError
 from symdesign.fileio import LOCK_NAME, check_folder, check_target, folder_lock, inside, is_temporary, name_max
 
 __all__ = ["generate", "regenerate", "plan", "render_plan", "MANIFEST", "PLAN", "parse_languages",
-           "QuantizationWarning", "quantization_line"]
+           "QuantizationWarning", "quantization_line", "FMU", "ALL_LANGUAGES"]
 
 MANIFEST = "MANIFEST.json"
 PLAN = Path("examples") / "generated.toml"
@@ -46,14 +46,24 @@ PLAN = Path("examples") / "generated.toml"
 _RESERVED = (MANIFEST, LOCK_NAME)
 
 
+#: ``--lang fmu``: ``NAME.fmu``, an FMI 2.0 co-simulation FMU of the C (:mod:`~symdesign.codegen.fmu.package`).
+FMU = "fmu"
+#: Every language ``generate`` knows: the templates' (:data:`~symdesign.codegen.render.LANGUAGES`) and ``fmu``.
+ALL_LANGUAGES = (*LANGUAGES, FMU)
+
+
 def parse_languages(text: str | Sequence[str]) -> tuple[str, ...]:
-    """``"python,c"`` -> ``("python", "c")``, checked against the known languages."""
+    """``"python,c"`` -> ``("python", "c")``, checked against the known languages.
+
+    >>> parse_languages("python, fmu")
+    ('python', 'fmu')
+    """
     items = text.split(",") if isinstance(text, str) else list(text)
     langs = tuple(dict.fromkeys(s.strip() for s in items if s.strip()))
-    bad = [x for x in langs if x not in LANGUAGES]
+    bad = [x for x in langs if x not in ALL_LANGUAGES]
     if bad or not langs:
         raise ConfigError(f"unknown language {', '.join(bad) or repr(text)}; choose from "
-                          f"{', '.join(LANGUAGES)} (comma-separated)")
+                          f"{', '.join(ALL_LANGUAGES)} (comma-separated)")
     return langs
 
 
@@ -85,7 +95,7 @@ def quantization_line(name: str, report: dict[str, Any]) -> str:
             + ("stable" if report["stable"] else "UNSTABLE"))
 
 
-def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str], dict, dict]:
+def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str | bytes], dict, dict]:
     """The files, the spec and the quantization report; refused when the stored
     controller would make the loop unstable (:class:`~symdesign.errors.QuantizationError`)."""
     from symdesign.designs.evaluate import design
@@ -105,13 +115,19 @@ def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str,
         warnings.warn(f"{quantization_line(name, report)}: the stored coefficients move a pole by more "
                       f"than {report['threshold']:g} (docs/embedded.md, Quantization)",
                       QuantizationWarning, stacklevel=3)
-    return render_files(spec, languages=langs), spec, report
+    files: dict[str, str | bytes] = dict(render_files(spec, languages=[x for x in langs if x != FMU]))
+    if FMU in langs:
+        from symdesign.codegen.fmu.package import build_fmu
+        c_files = render_files(spec, languages=("c",))
+        files[f"{name}.fmu"] = build_fmu(spec, c_files)
+    return files, spec, report
 
 
-def _entry(spec: dict[str, Any], files: dict[str, str], source: dict[str, Any],
+def _entry(spec: dict[str, Any], files: dict[str, str | bytes], source: dict[str, Any],
            report: dict[str, Any]) -> dict[str, Any]:
     return {"spec_hash": spec_hash(spec), "source": source, "quantization": report,
-            "files": {f: _sha256(t.encode()) for f, t in sorted(files.items())}}
+            "files": {f: _sha256(t.encode() if isinstance(t, str) else t)
+                      for f, t in sorted(files.items())}}
 
 
 def _manifest_text(entries: dict[str, Any]) -> str:

@@ -17,7 +17,9 @@ def add_parsers(sub) -> None:
     add_config_args(g)
     g.add_argument("--out", default="generated",
                    help="output folder, created if missing (default generated)")
-    g.add_argument("--lang", default="python,c", help="languages, comma-separated (default python,c)")
+    g.add_argument("--lang", default="python,c",
+                   help="languages, comma-separated: python, c, fmu (an FMI 2.0 co-simulation FMU, "
+                        "compiled with gcc) (default python,c)")
     g.add_argument("--name", default=None,
                    help="controller name, a valid identifier (default: the config file's stem)")
     rg = sub.add_parser("regenerate", help="regenerate everything in generated/ from examples/")
