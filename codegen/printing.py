@@ -111,7 +111,7 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
 
 
 # ---------------------------------------------------------------- friction compensation
-# The compensation adds to the inner law (README, "Friction compensation"):
+# The compensation adds to the inner law (docs/compensation.md):
 #   dfc   = max(-Fc, dfc + Ti gamma (sv (u1 - Fv_half (v + v1) - J_Ti (v - v1)) - Fc - dfc))
 #           only while slipping one way over the last Ti (sgn v1 = sgn v = sv != 0): the
 #           adaptive Coulomb estimate Fc + dfc follows the friction force the velocity

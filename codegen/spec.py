@@ -32,7 +32,7 @@ from symdesign.symbolic.cache import source_hash
 __all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec"]
 
 
-#: What the inner loop of a ``friction = "lugre"`` design assumes (README, "Dynamic friction models").
+#: What the inner loop of a ``friction = "lugre"`` design assumes (docs/simulation.md, "Dynamic friction models").
 LUGRE_NOTE = ("design model: the LuGre linearization at rest restricted to z = q (presliding: the "
               "bristle deflection z equals the position q to first order, with the bristles "
               "unloaded at q = 0), so u = w - K1 v - K2 q feeds back z through q; "

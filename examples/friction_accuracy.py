@@ -1,4 +1,4 @@
-"""Measure the dynamic-friction simulator (README, "Dynamic friction models").
+"""Measure the dynamic-friction simulator (docs/simulation.md, "Dynamic friction models").
 
 Run:  .venv/bin/python examples/friction_accuracy.py
 

@@ -1,4 +1,4 @@
-"""Measure the PID baselines against the four cases on 3 sin(2t) (README "PID baselines").
+"""Measure the PID baselines against the four cases on 3 sin(2t) (docs/baselines.md).
 
 Run:  .venv/bin/python examples/pid_baselines.py
 

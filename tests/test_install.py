@@ -36,7 +36,7 @@ pytestmark = pytest.mark.install
 
 ROOT = Path(__file__).resolve().parents[1]
 #: What the wheel is built from: the sources the pyproject.toml names.
-SOURCES = ("pyproject.toml", "README.md", "symdesign", "codegen")
+SOURCES = ("pyproject.toml", "README.md", "LICENSE", "symdesign", "codegen")
 #: Three controllers of the committed plan: both loops, a sine reference, pole placement.
 PLAN = {
     "vel_case4_step": ("velocity_settling.toml", []),

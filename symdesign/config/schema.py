@@ -34,7 +34,7 @@ class Plant:
     ``"coulomb"`` (the default) is ``F = Fc sgn(q') + Fv q'`` with true sticking;
     ``"stribeck"``, ``"dahl"`` and ``"lugre"`` use the static friction ``Fs``, the
     Stribeck velocity ``vs`` and the bristle stiffness and damping ``sigma0``,
-    ``sigma1`` (README, "Dynamic friction models").  Only the simulator reads
+    ``sigma1`` (docs/simulation.md, "Dynamic friction models").  Only the simulator reads
     ``model`` and those four keys, except that the design model ``[design] friction =
     "lugre"`` reads ``sigma0`` and ``sigma1`` too (whatever ``model`` is).
     """
@@ -240,7 +240,7 @@ class Config:
 
 @dataclass(frozen=True)
 class Compensation:
-    """Friction compensation added to the generated inner loop (README, "Friction compensation").
+    """Friction compensation added to the generated inner loop (docs/compensation.md).
 
     ``feedforward`` adds ``Fc_hat shape(x)`` to the motor force, with ``x`` the inner
     loop's velocity demand ``rv`` (``"reference"``) or the measured ``v``

@@ -88,7 +88,7 @@ FEEDFORWARDS = ("none", "reference", "measured")
 FF_SHAPES = ("sgn", "tanh")
 #: ``[compensation] estimator``: none, a disturbance observer, or an adaptive Coulomb estimate.
 ESTIMATORS = ("none", "observer", "adaptive")
-#: Defaults of the estimators' tuning (README, "Friction compensation").
+#: Defaults of the estimators' tuning (docs/compensation.md).
 OBSERVER_BANDWIDTH_DEFAULT = 2000.0
 ADAPTATION_GAIN_DEFAULT = 50.0
 #: Default inner samples per outer sample.

@@ -17,8 +17,8 @@ Inner loop, once per inner sample ``Ti`` (forward-Euler integral)::
     w += Ti Pv (rv - v)   unless u* is saturated and rv - v would drive it further
                            (conditional integration: the anti-windup)
 
-With ``[compensation]`` on, the inner loop also compensates friction (README,
-"Friction compensation"), written here independently of :mod:`symdesign.codegen.printing`::
+With ``[compensation]`` on, the inner loop also compensates friction
+(docs/compensation.md), written here independently of :mod:`symdesign.codegen.printing`::
 
     x     = rv (reference feedforward) or v (measured; no feedforward while |v| < deadzone)
     u*   += Fc_hat shape(x)       shape: sgn, or tanh(lam x); Fc_hat = Fc unless adaptive
