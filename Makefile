@@ -51,7 +51,7 @@ test: setup-docs setup-system
 docs: setup-docs
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
-notebooks: setup
+notebooks: setup-docs
 	$(BIN)/python -m pytest -q tests/test_notebooks.py
 
 bench: setup

@@ -50,7 +50,9 @@ nb_execution_show_tb = True
 nb_merge_streams = True
 
 # API reference from the numpydoc docstrings.
-autodoc_default_options = {"members": True, "show-inheritance": False}
+# Each name is documented once, in the module that defines it (a module's __all__ may
+# re-export names of another; ignore-module-all documents what the module defines).
+autodoc_default_options = {"ignore-module-all": True}
 autodoc_typehints = "none"
 autodoc_member_order = "bysource"
 napoleon_numpy_docstring = True

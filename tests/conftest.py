@@ -8,11 +8,17 @@
 * The derivation cache: every test session derives into its own temporary folder
   (``SYMDESIGN_CACHE_DIR``), so tests never read a stale cache nor write to
   ``~/.cache``.
+* The documentation site, built once per session (:func:`built_site`, ``sphinx-build -W``
+  as ``make docs``); the notebooks and the browser tests read that build.
 """
 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -68,3 +74,36 @@ def one_line_error(capsys):
         return err
 
     return check
+
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+HTML = DOCS / "_build" / "html"
+
+
+@dataclass(frozen=True)
+class BuiltSite:
+    """A finished build: its HTML folder and the build's output."""
+
+    html: Path
+    log: str
+
+    @property
+    def executed_notebooks(self) -> Path:
+        """Where myst-nb wrote the notebooks it executed, with their outputs."""
+        return self.html.parent / "jupyter_execute" / "notebooks"
+
+
+@pytest.fixture(scope="session")
+def built_site() -> BuiltSite:
+    """Build the site into docs/_build/html with warnings as errors; fail with the log."""
+    # nb_execution_mode=force: every notebook runs in this session, whatever the cache
+    # holds, so a change of symdesign that breaks a notebook fails here
+    # (tests/test_notebooks.py reads the executed notebooks this build writes).
+    cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html", "-q",
+           "-D", "nb_execution_mode=force", str(DOCS), str(HTML)]
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800, check=False)
+    log = res.stdout + res.stderr
+    if res.returncode != 0:
+        pytest.fail(f"sphinx-build failed (exit status {res.returncode}):\n{log[-8000:]}")
+    return BuiltSite(html=HTML, log=log)

@@ -1,4 +1,5 @@
-"""The notebooks: committed without outputs, and each runs top to bottom on a fresh kernel."""
+"""The notebooks: committed without outputs, and each runs top to bottom on a fresh kernel
+(executed by the documentation build of the session, tests/conftest.py ``built_site``)."""
 
 from __future__ import annotations
 
@@ -29,13 +30,17 @@ def test_committed_without_outputs(path):
 
 
 @pytest.mark.parametrize("path", PATHS, ids=lambda p: p.stem)
-def test_runs_top_to_bottom(path):
-    from nbclient import NotebookClient
-
-    nb = nbformat.read(path, as_version=4)
-    # A fresh kernel in the notebooks folder; any error in any cell raises CellExecutionError.
-    NotebookClient(nb, timeout=600, kernel_name="python3",
-                   resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
-    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+def test_runs_top_to_bottom(path, built_site):
+    # The documentation build executed every notebook on a fresh kernel in the notebooks
+    # folder (myst-nb, nb_execution_mode=force, any error in any cell fails that build), so
+    # each runs once per session; here, what it executed: every code cell ran, in order.
+    executed = built_site.executed_notebooks / path.name
+    assert executed.is_file(), f"the documentation build did not execute {path.name}"
+    nb = nbformat.read(executed, as_version=4)
+    source = nbformat.read(path, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert [c.source for c in code] == [c.source for c in source.cells if c.cell_type == "code"]
+    assert [c.execution_count for c in code] == list(range(1, len(code) + 1))
+    outputs = [o for c in code for o in c.outputs]
     assert outputs, f"{path.name} printed nothing"
     assert not [o for o in outputs if o.output_type == "error"]

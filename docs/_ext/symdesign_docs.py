@@ -50,6 +50,7 @@ class TopicsTocTree(TocTree):
 
     def run(self):
         env = self.state.document.settings.env
+        env.symdesign_topics_pages = getattr(env, "symdesign_topics_pages", set()) | {env.docname}
         listed = {env.docname}
         for node in self.state.document.findall(addnodes.toctree):
             listed.update(doc for _title, doc in node["entries"])
@@ -57,6 +58,13 @@ class TopicsTocTree(TocTree):
                        if doc not in listed and not doc.startswith(OWN_TOCTREES))
         self.content = StringList(pages, source=env.doc2path(env.docname))
         return super().run()
+
+
+def _reread_topics(app: Sphinx, env, added: set[str], changed: set[str], removed: set[str]) -> list[str]:
+    """A page added or removed changes the topics: read the pages that list them again."""
+    if not (added or removed):
+        return []
+    return sorted(getattr(env, "symdesign_topics_pages", set()) | {app.config.root_doc})
 
 
 def _write_references(app: Sphinx) -> None:
@@ -75,5 +83,6 @@ def _copy_mathjax(app: Sphinx, exception: Exception | None) -> None:
 def setup(app: Sphinx) -> dict:
     app.connect("builder-inited", _write_references)
     app.connect("build-finished", _copy_mathjax)
+    app.connect("env-get-outdated", _reread_topics)
     app.add_directive("topics-toctree", TopicsTocTree)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

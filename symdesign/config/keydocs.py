@@ -34,7 +34,8 @@ __all__ = ["KEY_DOCS", "KEY_CHOICES", "TABLE_DOCS"]
 
 #: What each TOML table is for.
 TABLE_DOCS: dict[str, str] = {
-    "plant": "The axis: its inertia and friction, and the true plant the simulator integrates.",
+    "plant": "The axis $J \\ddot q = u + d - F(\\dot q)$: its inertia $J$, its friction force $F$, "
+             "and the true plant the simulator integrates.",
     "design": "The structure of the design (loop, design model, method, controller) and its specs.",
     "reference": "The reference the deadbeat controller is designed to track.",
     "limits": "Optional saturation of the motor force and the command in the generated controller.",

@@ -90,6 +90,10 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
              gains: Gains | None = None) -> Trajectory:
     """Simulate ``controller`` on the true plant of ``cfg`` for ``scenario``.
 
+    The friction law ``cfg.plant.friction_law`` (``[plant] model``) ``"coulomb"`` is
+    simulated here, exactly (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
+    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
+
     Parameters
     ----------
     cfg
@@ -103,10 +107,6 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
     gains
         The continuous inner loop's gains; default: the controller's own
         (:meth:`Gains.of`).
-
-    The friction law ``cfg.plant.friction_law`` (``[plant] model``) ``"coulomb"`` is
-    simulated here, exactly (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
-    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
 
     Raises
     ------
