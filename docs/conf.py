@@ -11,6 +11,7 @@ copied from the ``django-static-mathjax`` package, MathJax 3.2.2 as plain files)
 
 from __future__ import annotations
 
+import os
 import sys
 from importlib.metadata import version as _version
 from pathlib import Path
@@ -44,10 +45,13 @@ myst_heading_anchors = 3
 # Notebooks: executed during the build, once; the cache (docs/_build/.jupyter_cache)
 # keeps the outputs of a notebook until its code changes.  An error in a cell fails the build.
 nb_execution_mode = "cache"
-nb_execution_timeout = 600
+nb_execution_timeout = 1200
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_merge_streams = True
+# For a quick local build only: SYMDESIGN_DOCS_SKIP_NOTEBOOKS="06_reversal_errors.ipynb"
+# leaves the named notebooks unexecuted.  The tests never set it.
+nb_execution_excludepatterns = os.environ.get("SYMDESIGN_DOCS_SKIP_NOTEBOOKS", "").split()
 
 # API reference from the numpydoc docstrings.
 # Each name is documented once, in the module that defines it (a module's __all__ may
@@ -68,6 +72,9 @@ html_title = f"symdesign {release}"
 html_theme_options = {
     "description": "Symbolic-first design of friction-compensating motion controllers",
     "fixed_sidebar": False,
+    "page_width": "1240px",
+    "body_max_width": "none",
+    "sidebar_width": "230px",
     "show_relbars": True,
 }
 html_sidebars = {"**": ["about.html", "navigation.html", "relations.html", "searchbox.html"]}

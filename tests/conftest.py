@@ -96,7 +96,13 @@ class BuiltSite:
 
 @pytest.fixture(scope="session")
 def built_site() -> BuiltSite:
-    """Build the site into docs/_build/html with warnings as errors; fail with the log."""
+    """Build the site into docs/_build/html with warnings as errors; fail with the log.
+
+    ``SYMDESIGN_TEST_REUSE_DOCS=1`` reuses the build already in docs/_build/html (made by
+    ``make docs``) instead, for a quick local run of the browser tests; CI never sets it.
+    """
+    if os.environ.get("SYMDESIGN_TEST_REUSE_DOCS") == "1" and (HTML / "index.html").is_file():
+        return BuiltSite(html=HTML, log="(reused)")
     # nb_execution_mode=force: every notebook runs in this session, whatever the cache
     # holds, so a change of symdesign that breaks a notebook fails here
     # (tests/test_notebooks.py reads the executed notebooks this build writes).

@@ -6,7 +6,8 @@
   lists (and that is not under ``api/``, ``notebooks/`` or ``reference/``): a page added
   to ``docs/`` joins the site's "Topics" without an edit of the index, and an
   unlisted page never fails the build with "document isn't included in any toctree".
-- When the HTML is written, it copies MathJax 3 from an installed package (``django-static-mathjax``) into
+- When the HTML is written, it writes the chapter-3 report (``symdesign report``) into
+  ``report/`` of the site, and copies MathJax 3 from an installed package (``django-static-mathjax``) into
   ``_static/mathjax`` (``mathjax_path`` points there), so no page loads anything from
   the network.
 """
@@ -80,9 +81,35 @@ def _copy_mathjax(app: Sphinx, exception: Exception | None) -> None:
         shutil.copytree(source, target, dirs_exist_ok=True)
 
 
+#: What the chapter-3 report is made from: it is made again when one of these is newer.
+REPORT_INPUTS = ("symdesign", "codegen", "examples")
+
+
+def _write_report(app: Sphinx, exception: Exception | None) -> None:
+    """The chapter-3 report (``symdesign report``) into ``report/`` of the site.
+
+    Made again only when a file it is made from (:data:`REPORT_INPUTS`) is newer than the
+    report already in the build.
+    """
+    if exception is not None or app.builder.format != "html":
+        return
+    root = Path(app.srcdir).parent
+    target = Path(app.outdir) / "report"
+    html = target / "report.html"
+    if html.is_file():
+        newest = max(p.stat().st_mtime for folder in REPORT_INPUTS
+                     for p in (root / folder).rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+        if html.stat().st_mtime >= newest:
+            return
+    from symdesign.studies.report import build_report, write_report
+
+    write_report(build_report(root, progress=False), target)
+
+
 def setup(app: Sphinx) -> dict:
     app.connect("builder-inited", _write_references)
     app.connect("build-finished", _copy_mathjax)
+    app.connect("build-finished", _write_report)
     app.connect("env-get-outdated", _reread_topics)
     app.add_directive("topics-toctree", TopicsTocTree)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

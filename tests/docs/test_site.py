@@ -1,7 +1,8 @@
 """The built documentation site, opened in headless Chromium as a reader would open it.
 
-The session's build (``built_site`` in tests/conftest.py) is served on 127.0.0.1 and
-three pages are opened in Debian's Chromium (``/usr/bin/chromium``, installed by
+The session's build (``built_site`` in tests/conftest.py) is served on 127.0.0.1 and four
+pages are opened (the index, a notebook of equations, a notebook of figures and the
+configuration reference) in Debian's Chromium (``/usr/bin/chromium``, installed by
 ``make setup-system``), driven by Playwright with ``executable_path`` (Playwright's own
 browser download is never used). Any request that leaves 127.0.0.1 is aborted and fails
 the test: the site must render offline. On each page: MathJax rendered every formula
@@ -25,11 +26,13 @@ import pytest
 CHROMIUM = Path("/usr/bin/chromium")
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-#: The pages opened: the index, a notebook with equations and figures, the configuration.
+#: The pages opened, and whether each must show math and figures: the index, the
+#: notebook of rendered equations, the notebook of figures, the configuration reference.
 PAGES = {
-    "index": "index.html",
-    "notebook": "notebooks/04_four_cases.html",
-    "configuration": "reference/configuration.html",
+    "index": ("index.html", True, False),
+    "notebook-equations": ("notebooks/01_velocity_loop.html", True, False),
+    "notebook-figures": ("notebooks/04_four_cases.html", False, True),
+    "configuration": ("reference/configuration.html", True, False),
 }
 
 #: Run in the page once MathJax has typeset it: what the test checks, as plain data.
@@ -108,8 +111,9 @@ def test_page_renders_offline(name, built_site, server, browser):
     page.route("**/*", route)
     errors = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
-    response = page.goto(server + PAGES[name], wait_until="load")
-    assert response is not None and response.ok, f"{PAGES[name]}: HTTP {response and response.status}"
+    path, needs_math, needs_images = PAGES[name]
+    response = page.goto(server + path, wait_until="load")
+    assert response is not None and response.ok, f"{path}: HTTP {response and response.status}"
     got = page.evaluate(PROBE)
     shots = built_site.html.parent / "screenshots"
     shots.mkdir(exist_ok=True)
@@ -119,15 +123,16 @@ def test_page_renders_offline(name, built_site, server, browser):
     assert not outside, f"{name}: requests that left the machine: {outside}"
     assert not errors, f"{name}: JavaScript errors: {errors}"
     # Math: MathJax loaded from the build, every formula typeset, no raw TeX left.
-    assert got["mathjax"], f"{name}: MathJax did not load"
-    assert got["math"] > 0 and got["mjx"] >= got["math"], got
+    if needs_math:
+        assert got["mathjax"], f"{name}: MathJax did not load"
+        assert got["math"] > 0 and got["mjx"] >= got["math"], got
     assert not got["unrendered"], f"{name}: formulas left as TeX: {got['unrendered']}"
     assert got["rawDollars"] == 0 and got["rawTex"] == 0, f"{name}: raw TeX in the text: {got}"
     # Images: every one loaded.
     broken = [i["src"] for i in got["images"] if i["width"] <= 0]
     assert not broken, f"{name}: images that did not load: {broken}"
-    if name == "notebook":
-        assert len(got["images"]) >= 1, "the notebook page shows no figure"
+    if needs_images:
+        assert len(got["images"]) >= 1, f"{name}: the page shows no figure"
     # Internal links: each to a file of the build, and a fragment to an id on that page.
     bad = []
     for href in got["links"]:
