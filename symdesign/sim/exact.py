@@ -90,6 +90,12 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
              gains: Gains | None = None) -> Trajectory:
     """Simulate ``controller`` on the true plant of ``cfg`` for ``scenario``.
 
+    The simulated plant is ``cfg.simulated_plant``: ``[plant]`` overridden by
+    ``[true_plant]`` when the configuration has one (the controller is designed on
+    ``[plant]``).  Its friction law (``model``) ``"coulomb"`` is simulated here, exactly
+    (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
+    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
+
     Parameters
     ----------
     cfg
@@ -103,12 +109,6 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
     gains
         The continuous inner loop's gains; default: the controller's own
         (:meth:`Gains.of`).
-
-    The simulated plant is ``cfg.simulated_plant``: ``[plant]`` overridden by
-    ``[true_plant]`` when the configuration has one (the controller is designed on
-    ``[plant]``).  Its friction law (``model``) ``"coulomb"`` is
-    simulated here, exactly (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
-    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
 
     Raises
     ------
