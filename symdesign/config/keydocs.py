@@ -27,6 +27,8 @@ from symdesign.config.vocabulary import (
     LOOPS,
     METHODS,
     PLANT_FRICTION_LAWS,
+    PRECISIONS,
+    REALIZATIONS,
     REFERENCE_KINDS,
 )
 
@@ -40,6 +42,9 @@ TABLE_DOCS: dict[str, str] = {
     "reference": "The reference the deadbeat controller is designed to track.",
     "limits": "Optional saturation of the motor force and the command in the generated controller.",
     "compensation": "Optional friction compensation in the generated digital inner loop.",
+    "codegen": "How the generated controllers store and compute their numbers.",
+    "true_plant": "The plant the simulations run when it differs from the design's [plant]: "
+                  "any key of [plant], overriding it.",
 }
 
 #: One line per key: what it means, its unit and its valid range.
@@ -89,7 +94,8 @@ KEY_DOCS: dict[str, dict[str, str]] = {
     },
     "compensation": {
         "feedforward": "Coulomb feedforward: none, from the inner loop's velocity demand "
-                       "(reference) or from the measured velocity (measured)",
+                       "(reference), from the measured velocity (measured) or from the "
+                       "reference motion's own velocity (trajectory)",
         "shape": "shape of the feedforward: sgn(x), or tanh(lam x) with the design's lam",
         "deadzone": "velocity (rad/s) below which the measured feedforward is zero; "
                     "required with feedforward = measured, not allowed otherwise",
@@ -97,8 +103,18 @@ KEY_DOCS: dict[str, dict[str, str]] = {
                      "(adaptive needs a feedforward)",
         "observer_bandwidth": "observer bandwidth in rad/s, in (0, pi/Ti]; observer only; default 2000",
         "adaptation_gain": "adaptation gain in 1/s, > 0; adaptive only; default 50",
+        "lead": "inner samples the reference velocity is read ahead; feedforward = trajectory "
+                "only; default 0",
+    },
+    "codegen": {
+        "precision": "the number type of the generated code: double, or float (the Python "
+                     "module then rounds every operation to float32)",
+        "realization": "the outer law's form: direct (coefficients in q^-1) or delta "
+                       "(numerators in differences 1 - q, which do not cancel as T shrinks)",
     },
 }
+KEY_DOCS["true_plant"] = {key: "overrides [plant] " + key + " in the simulations"
+                          for key in KEY_DOCS["plant"]}
 
 #: The words a word-valued key may take, by ``table.key``.
 KEY_CHOICES: dict[str, tuple[str, ...]] = {
@@ -112,4 +128,7 @@ KEY_CHOICES: dict[str, tuple[str, ...]] = {
     "compensation.feedforward": FEEDFORWARDS,
     "compensation.shape": FF_SHAPES,
     "compensation.estimator": ESTIMATORS,
+    "codegen.precision": PRECISIONS,
+    "codegen.realization": REALIZATIONS,
+    "true_plant.model": PLANT_FRICTION_LAWS,
 }

@@ -314,8 +314,8 @@ class Codegen:
     ``precision`` is the C type of every number (``"double"`` or ``"float"``, which the
     Python module mirrors by rounding every operation to float32); ``realization`` is
     the outer law's form: ``"direct"`` (the polynomials' coefficients in ``q^-1``) or
-    ``"delta"`` (a state-space form in the delta operator, whose coefficients do not
-    cancel as the sample time shrinks).  The defaults give the files as they always were.
+    ``"delta"`` (the numerators in powers of the difference ``1 - q``, ``T`` times the
+    delta operator, whose coefficients do not cancel as the sample time shrinks).  The defaults give the files as they always were.
 
     Examples
     --------
