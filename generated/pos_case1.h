@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 43f5f65c04de95a5d7b7540dc0ea2ecd078ccb536b3da0f72893c6aee268bfc7.
+ * Derivation hash: e4af9d93f790b851; spec hash: 9e2de3a3b8b78ca5f87b55221f28f7f5c019ea8aa7c2305290f547b81e270c30.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 5548b163a744136c31b5541b6ab2e1b956ac7c5f2bf03c9fe0a5b1a27e963611.
+ * Derivation hash: e4af9d93f790b851; spec hash: 025f7d64863564be404d2e034b111c53c5aa5ec8aaf5a73baf6178331f5b929f.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: ad14b5e3950ee77079a95a1354b175be0a929eed6cebe89f06a0df1b12afc2ff.
+ * Derivation hash: e4af9d93f790b851; spec hash: 480ebc986daea727753427745a683f5df5b987f1ba90e274cfbbaf24113a941d.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

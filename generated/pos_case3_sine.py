@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 5418a2ed49756783; spec hash: ad14b5e3950ee77079a95a1354b175be0a929eed6cebe89f06a0df1b12afc2ff.
+Derivation hash: e4af9d93f790b851; spec hash: 480ebc986daea727753427745a683f5df5b987f1ba90e274cfbbaf24113a941d.
 
 Design parameters::
 
@@ -51,12 +51,12 @@ class Controller:
     U_MAX: float | None = None
     C_MAX: float | None = None
     N1_0: float = 2.145523844954053
-    N1_1: float = -1.2093804019038634
-    N2_0: float = -1.4908471497504632
-    N2_1: float = 0.03929879247804129
-    N2_2: float = 0.01785567515708593
-    Dc_1: float = 1.0769677112440161
-    Dc_2: float = 0.2933763668207383
+    N1_1: float = -1.2093804019038628
+    N2_0: float = -1.4908471497506341
+    N2_1: float = 0.03929879247804438
+    N2_2: float = 0.017855675157088094
+    Dc_1: float = 1.0769677112441498
+    Dc_2: float = 0.29337636682077073
     K_0: float = 1.5091860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 41f2947d4f4fdb988df1d3ef136363b7985ea9a0e827d42b6ec1572932e53991.
+ * Derivation hash: e4af9d93f790b851; spec hash: a4ed30414d06b51bb5c0b78690f59d1ab202c7aab43cc0692bdde34469860566.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 5418a2ed49756783; spec hash: 41f2947d4f4fdb988df1d3ef136363b7985ea9a0e827d42b6ec1572932e53991.
+Derivation hash: e4af9d93f790b851; spec hash: a4ed30414d06b51bb5c0b78690f59d1ab202c7aab43cc0692bdde34469860566.
 
 Design parameters::
 
@@ -50,12 +50,12 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 0.9366513959494186
-    N2_0: float = -1.4908471497504632
-    N2_1: float = 0.03929879247804129
-    N2_2: float = 0.01785567515708593
-    Dc_1: float = 1.0769677112440161
-    Dc_2: float = 0.2933763668207383
+    N1_0: float = 0.9366513959494184
+    N2_0: float = -1.4908471497506341
+    N2_1: float = 0.03929879247804438
+    N2_2: float = 0.017855675157088094
+    Dc_1: float = 1.0769677112441498
+    Dc_2: float = 0.29337636682077073
     K_0: float = 1.5091860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

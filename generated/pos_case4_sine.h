@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: b00cdd6ca402c975d3a8ca7eba8a1ce1fed5f7364d4dd0aea7c45b1cd2ba38eb.
+ * Derivation hash: e4af9d93f790b851; spec hash: a3b5c8f4fd49437f8fc873f0d087c8b829ebc6342b93e4d5bb58db93e0df390f.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 5418a2ed49756783; spec hash: b00cdd6ca402c975d3a8ca7eba8a1ce1fed5f7364d4dd0aea7c45b1cd2ba38eb.
+Derivation hash: e4af9d93f790b851; spec hash: a3b5c8f4fd49437f8fc873f0d087c8b829ebc6342b93e4d5bb58db93e0df390f.
 
 Design parameters::
 
@@ -50,13 +50,13 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 2.2643903849616627
-    N1_1: float = -1.236772727624919
-    N2_0: float = 0.3600544076070692
-    N2_1: float = -0.0236580641302172
-    N2_2: float = -0.007632022405045438
-    Dc_1: float = -0.2580667088525487
-    Dc_2: float = -0.04260359526853031
+    N1_0: float = 2.2643903849616605
+    N1_1: float = -1.2367727276249183
+    N2_0: float = 0.3600544076070653
+    N2_1: float = -0.02365806413021639
+    N2_2: float = -0.007632022405045432
+    Dc_1: float = -0.2580667088525456
+    Dc_2: float = -0.04260359526853054
     K_0: float = 0.9491860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

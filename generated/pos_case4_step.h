@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 2faaf07b96aac15fc6fbaabd419ad56c375b01709a3a521992568ca7e02c7448.
+ * Derivation hash: e4af9d93f790b851; spec hash: c11a3ebedbb5140e19a0915f2b5b23689fc22b1c9f02476f886da1fce08b34a2.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 5418a2ed49756783; spec hash: 2faaf07b96aac15fc6fbaabd419ad56c375b01709a3a521992568ca7e02c7448.
+Derivation hash: e4af9d93f790b851; spec hash: c11a3ebedbb5140e19a0915f2b5b23689fc22b1c9f02476f886da1fce08b34a2.
 
 Design parameters::
 
@@ -50,12 +50,12 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 1.0280940169507278
-    N2_0: float = 0.3600544076070692
-    N2_1: float = -0.0236580641302172
-    N2_2: float = -0.007632022405045438
-    Dc_1: float = -0.2580667088525487
-    Dc_2: float = -0.04260359526853031
+    N1_0: float = 1.0280940169507269
+    N2_0: float = 0.3600544076070653
+    N2_1: float = -0.02365806413021639
+    N2_2: float = -0.007632022405045432
+    Dc_1: float = -0.2580667088525456
+    Dc_2: float = -0.04260359526853054
     K_0: float = 0.9491860457477533
     K_1: float = 532.0298635732316
     Pv: float = 50.975

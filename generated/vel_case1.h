@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: c276c17d5e76160580efbea234d8f70afbda34f2f848c21557b456e1255a3ebc.
+ * Derivation hash: e4af9d93f790b851; spec hash: e86392743dec09353f4b92c00b8cc0ca2a4881e2fe9b99b72e0bf2f17f4cb91e.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

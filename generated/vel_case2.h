@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 4481403910acf65cde25aba5aa0120127d0c14755a87fdbc524108e51e419b4a.
+ * Derivation hash: e4af9d93f790b851; spec hash: 445241fd47a9895843ca10046c62c0489341a30db8c0699431466efe0d4394b2.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 97b3d93db0fe2faf5be022bfe480692a9bbf67d0d8e99af7609d3474964e8e36.
+ * Derivation hash: e4af9d93f790b851; spec hash: 44f7344292d8340992ca83c1f9cf54eee5ee1becbad6c86733a04a2241b00b9a.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

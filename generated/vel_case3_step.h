@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 2cf8bd68220c621aafa10741055db1b6f3ca93bd7cd83c801fcc7e43756aec1c.
+ * Derivation hash: e4af9d93f790b851; spec hash: 4866959cf3ae975c328cab5ef581d1b7139a77f941abfc338d1cde7569ec20ef.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

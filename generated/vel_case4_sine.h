@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: 0e88666ec73c818d620ef3754bcd2f18286cb35340ba9ebd93943d102195919d.
+ * Derivation hash: e4af9d93f790b851; spec hash: 20527ae592d093153792d88e6b50d6796fdebad5bf2428f7470edd6c798dd19b.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

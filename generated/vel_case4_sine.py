@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 5418a2ed49756783; spec hash: 0e88666ec73c818d620ef3754bcd2f18286cb35340ba9ebd93943d102195919d.
+Derivation hash: e4af9d93f790b851; spec hash: 20527ae592d093153792d88e6b50d6796fdebad5bf2428f7470edd6c798dd19b.
 
 Design parameters::
 
@@ -49,11 +49,11 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 4.735678362761004
-    N1_1: float = -2.6007547634343005
-    N2_0: float = 0.9788568204222318
-    N2_1: float = -0.034449892676806676
-    Dc_1: float = 0.19159738978985352
+    N1_0: float = 4.735678362761008
+    N1_1: float = -2.6007547634343022
+    N2_0: float = 0.9788568204222325
+    N2_1: float = -0.0344498926768067
+    Dc_1: float = 0.19159738978985333
     K_0: float = 0.3423999999999999
     Pv: float = 50.975
     Ti: float = 0.0005

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 5418a2ed49756783; spec hash: b3baa15f267a2a4fa20736a8a23286ea6409d39dc43d219a171d10ae8a5f3fbf.
+ * Derivation hash: e4af9d93f790b851; spec hash: 9c662726070c73565018432e9987fb273adb39a73c29a8b320c59c93141265a6.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 5418a2ed49756783; spec hash: b3baa15f267a2a4fa20736a8a23286ea6409d39dc43d219a171d10ae8a5f3fbf.
+Derivation hash: e4af9d93f790b851; spec hash: 9c662726070c73565018432e9987fb273adb39a73c29a8b320c59c93141265a6.
 
 Design parameters::
 
@@ -49,10 +49,10 @@ class Controller:
     INNER_RATIO: int = 20
     U_MAX: float | None = None
     C_MAX: float | None = None
-    N1_0: float = 2.136004317535278
-    N2_0: float = 0.9788568204222318
-    N2_1: float = -0.034449892676806676
-    Dc_1: float = 0.19159738978985352
+    N1_0: float = 2.136004317535279
+    N2_0: float = 0.9788568204222325
+    N2_1: float = -0.0344498926768067
+    Dc_1: float = 0.19159738978985333
     K_0: float = 0.3423999999999999
     Pv: float = 50.975
     Ti: float = 0.0005
