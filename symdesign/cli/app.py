@@ -6,6 +6,8 @@
     The closed forms (strings :func:`sympy.sympify` parses back, or LaTeX).
 ``symdesign check CONFIG.toml [--set ...] [--tol 1e-9] [--json]``
     Symbolic design against the numeric twin; exit status 1 above the tolerance.
+``symdesign margins CONFIG.toml [--set ...] [--json] [--plot FILE.png]``
+    Gain, phase, modulus and delay margins of the outer and inner loops; the compensator's stability.
 ``symdesign generate CONFIG.toml [--set ...] [--out DIR] [--lang python,c] [--name NAME]``
     Emit the standalone controller (Python module, C header and source).
 ``symdesign regenerate [--out generated] [--plan examples/generated.toml]``
@@ -36,14 +38,14 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from symdesign.cli import design, effort, generate, report, simulate, sweep
+from symdesign.cli import design, effort, generate, margins, report, simulate, sweep
 from symdesign.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, Parser, UsageError
 from symdesign.errors import SymdesignError
 
 __all__ = ["main", "build_parser", "FAMILIES"]
 
 #: The command families, in the order ``--help`` lists their commands.
-FAMILIES = (design, generate, simulate, report, effort, sweep)
+FAMILIES = (design, margins, generate, simulate, report, effort, sweep)
 
 
 def build_parser() -> Parser:

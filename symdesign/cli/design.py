@@ -12,7 +12,7 @@ from symdesign.cli.common import (
     add_config_args,
     load_config,
 )
-from symdesign.cli.format import fmt_poly
+from symdesign.cli.format import compensator_line, fmt_poly, margins_block
 from symdesign.errors import SymdesignError
 from symdesign.jsonsafe import json_safe
 
@@ -37,12 +37,14 @@ def add_parsers(sub) -> None:
 
 def _cmd_design(args) -> int:
     from symdesign.designs.evaluate import design
+    from symdesign.designs.margins import robustness
     cfg = load_config(args.config, args.overrides)
     d = design(cfg)
+    # The margins and the compensator's poles (docs/margins.md) join the design's own keys.
+    out = {**d.to_dict(), **robustness(d)}
     if args.json:
-        print(json.dumps(json_safe(d.to_dict()), indent=2, sort_keys=True))
+        print(json.dumps(json_safe(out), indent=2, sort_keys=True))
         return EXIT_OK
-    out = d.to_dict()
     print(f"{out['loop']} loop, design model {out['friction']}, {out['method']}, "
           f"{out['controller']} (Tf from the {out['deadbeat_model']} model), {out['reference']} reference")
     zeta = "-" if out["zeta"] is None else f"{out['zeta']:.6g}"
@@ -63,6 +65,8 @@ def _cmd_design(args) -> int:
               "or numerically degenerate loop: check the gains and the times); pole placement "
               f"alone {a['placement_settling_time']:.4g} s")
     print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
+    print(margins_block(out["margins"]))
+    print(compensator_line(out))
     return EXIT_OK
 
 

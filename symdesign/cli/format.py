@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["fmt_poly", "metrics_table", "plant_label"]
+__all__ = ["fmt_poly", "metrics_table", "plant_label", "margins_block", "compensator_line"]
 
 
 def fmt_poly(c: list[float] | None) -> str:
@@ -37,3 +37,54 @@ def plant_label(cfg) -> str:
     """``", lugre plant"`` for a dynamic-friction true plant; nothing for Coulomb."""
     law = cfg.plant.friction_law
     return "" if law == "coulomb" else f", {law} plant"
+
+
+#: Row labels of :func:`margins_block`, with their units.
+_MARGIN_ROWS = (("gain_margin", "gain margin", ""), ("gain_margin_frequency", "  at", " rad/s"),
+                ("phase_margin", "phase margin", " deg"), ("phase_margin_frequency", "  at", " rad/s"),
+                ("modulus_margin", "modulus margin 1/Ms", ""),
+                ("modulus_margin_frequency", "  at", " rad/s"), ("delay_margin", "delay margin", " s"),
+                ("peak_sensitivity", "peak |S| (Ms)", ""),
+                ("peak_complementary_sensitivity", "peak |T| (Mt)", ""),
+                ("bandwidth", "bandwidth (-3 dB of T)", " rad/s"))
+_MARGIN_LOOPS = (("outer", "outer (at c)"), ("inner", "inner (at u)"), ("inner_digital", "digital inner"))
+
+
+def margins_block(margins: dict[str, dict[str, Any]]) -> str:
+    """The margins of every loop in one block: one column per loop, ``-`` where none exists.
+
+    Examples
+    --------
+    >>> row = dict.fromkeys(k for k, _, _ in _MARGIN_ROWS)
+    >>> print(margins_block({"outer": {**row, "gain_margin": 2.0}, "inner": row}).splitlines()[1])
+      gain margin                              2             -
+    """
+    loops = [(k, label) for k, label in _MARGIN_LOOPS if k in margins]
+    lines = ["  margins" + " " * 23 + "".join(f"{label:>14}" for _, label in loops)]
+    for key, label, unit in _MARGIN_ROWS:
+        cells = []
+        for k, _ in loops:
+            v = margins[k][key]
+            cells.append(f"{'-' if v is None else format(v, '.5g'):>14}")
+        lines.append(f"  {(label + unit):<28}" + "".join(cells))
+    return "\n".join(lines)
+
+
+def compensator_line(data: dict[str, Any]) -> str:
+    """One line on the compensator ``1/Dc``: its poles in ``z`` and whether it is stable.
+
+    Examples
+    --------
+    >>> compensator_line({"controller_poles": [[-0.191597, 0.0]], "controller_stable": True})
+    '  compensator 1/Dc: stable, poles z = -0.1916'
+    >>> compensator_line({"controller_poles": [], "controller_stable": True})
+    '  compensator: none (pole placement, c = r)'
+    """
+    poles = data["controller_poles"]
+    if not poles:
+        return "  compensator: none (pole placement, c = r)"
+    text = ", ".join(f"{re:.4g}" + (f"{im:+.4g}j" if abs(im) > 1e-12 else "") for re, im in poles)
+    if data["controller_stable"]:
+        return f"  compensator 1/Dc: stable, poles z = {text}"
+    return (f"  compensator 1/Dc: UNSTABLE, poles z = {text} (outside the unit circle): it diverges when "
+            "the loop opens or saturates; see docs/margins.md")
