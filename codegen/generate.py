@@ -75,8 +75,13 @@ def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str,
 
 
 def _entry(spec: dict[str, Any], files: dict[str, str], source: dict[str, Any]) -> dict[str, Any]:
-    return {"spec_hash": spec_hash(spec), "source": source,
-            "files": {f: _sha256(t.encode()) for f, t in sorted(files.items())}}
+    entry = {"spec_hash": spec_hash(spec), "source": source,
+             "files": {f: _sha256(t.encode()) for f, t in sorted(files.items())}}
+    if "compensator_note" in spec:
+        # Only an unstable compensator is flagged, so every other entry stays as it was.
+        entry["controller_stable"] = False
+        entry["compensator_note"] = spec["compensator_note"]
+    return entry
 
 
 def _manifest_text(entries: dict[str, Any]) -> str:

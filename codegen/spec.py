@@ -26,10 +26,12 @@ import re
 from typing import Any
 
 from symdesign.designs.inner_loop import INNER_METHOD
+from symdesign.designs.margins import controller_poles, controller_stable
 from symdesign.errors import ConfigError
 from symdesign.symbolic.cache import source_hash
 
-__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec"]
+__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec",
+           "unstable_compensator_note"]
 
 
 #: What the inner loop of a ``friction = "lugre"`` design assumes (README, "Dynamic friction models").
@@ -38,6 +40,28 @@ LUGRE_NOTE = ("design model: the LuGre linearization at rest restricted to z = q
               "unloaded at q = 0), so u = w - K1 v - K2 q feeds back z through q; "
               "K2 = J wn^2 - sigma0 cancels most of the bristle stiffness, and the loop holds "
               "only deep in presliding (steps far below Fs/sigma0)")
+
+
+
+def unstable_compensator_note(design) -> str | None:
+    """The line a generated file carries when its compensator ``1/Dc`` is unstable, else ``None``.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> unstable_compensator_note(SimpleNamespace(Dc=[1.0, 0.191597])) is None
+    True
+    >>> unstable_compensator_note(SimpleNamespace(Dc=[1.0, -1.25]))[:58]
+    'the compensator 1/Dc(q) is UNSTABLE (pole z = 1.25, outsid'
+    """
+    if controller_stable(design):
+        return None
+    poles = ", ".join(f"{re:.6g}" + (f"{im:+.6g}j" if abs(im) > 1e-12 else "")
+                      for re, im in controller_poles(design) if abs(complex(re, im)) >= 1.0)
+    return (f"the compensator 1/Dc(q) is UNSTABLE (pole z = {poles}, outside the unit circle): the loop is "
+            "stable only while it is closed and unsaturated; with c_max/u_max active, or the sensor "
+            "lost, c diverges. Prefer effort-limited degrees or slower specs (docs/margins.md)")
+
 
 # Matched with fullmatch: "$" alone would also match before a trailing newline ("vel\n").
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
@@ -84,6 +108,10 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
     if cfg.design.design_model == "lugre":
         # Only LuGre designs carry the note, so the specs of the others are unchanged.
         spec["design_model_note"] = LUGRE_NOTE
+    note = unstable_compensator_note(design)
+    if note is not None:
+        # Only an unstable compensator carries the note: every other spec (and file) is unchanged.
+        spec["compensator_note"] = note
     if cfg.compensation.enabled:
         # Only when on: the spec (and so every file) of an uncompensated design is unchanged.
         spec["compensation"] = compensation_spec(cfg)

@@ -33,10 +33,22 @@ def _cmd_generate(args) -> int:
     langs = parse_languages(args.lang)
     cfg = load_config(args.config, args.overrides)
     name = args.name if args.name is not None else Path(args.config).stem
+    _warn_unstable_compensator(cfg)
     for path in generate(cfg, name=name, out_dir=args.out, languages=langs,
                          source={"config": str(args.config), "set": list(args.overrides)}):
         print(path)
     return EXIT_OK
+
+
+def _warn_unstable_compensator(cfg) -> None:
+    """One warning line on stderr when the compensator ``1/Dc`` of ``cfg``'s design is unstable."""
+    import sys
+
+    from symdesign.codegen.spec import unstable_compensator_note
+    from symdesign.designs.evaluate import design
+    note = unstable_compensator_note(design(cfg))
+    if note is not None:
+        print(f"symdesign: warning: {note}", file=sys.stderr)
 
 
 def _cmd_regenerate(args) -> int:
