@@ -7,7 +7,9 @@ one folder:
 
 ``report.html``
     The page: the statements beside the measured figures, the designs of the four
-    cases, and per scenario a figure (response and error, the four cases overlaid)
+    cases, the robustness margins of the thesis's four example designs
+    (:mod:`symdesign.studies.margin_table`),
+    and per scenario a figure (response and error, the four cases overlaid)
     and its metrics table.  The figures are embedded as PNG data, so the file needs
     nothing beside it.
 ``report.json``
@@ -122,12 +124,14 @@ def report_context(specs: list[ScenarioSpec], results: dict[str, dict[int, RunRe
         designs[spec.loop] = [{"case": case, **{k: res.design.get(k) for k in _DESIGN_KEYS},
                                "settling_time_Tf": res.design["achieved"]["settling_time"]}
                               for case, res in sorted(results[spec.key].items())]
+    from symdesign.studies.margin_table import margin_rows
     reproduced = sum(c.verdict == "reproduced" for c in claims)
     return json_safe({
         "title": "Chapter 3 of the thesis, simulated on the true plant",
         "metric_keys": list(METRIC_KEYS),
         "scenarios": scenarios,
         "designs": designs,
+        "margins": margin_rows(),
         "claims": [c.to_dict() for c in claims],
         "claims_summary": {"reproduced": reproduced, "total": len(claims), "tolerance": TOLERANCE,
                            "lag_window": list(LAG_WINDOW)},

@@ -306,3 +306,26 @@ def test_margins_agree_with_python_control_across_the_parameter_space(loop, meth
         return                                           # not a design (not coprime, ...)
     for L in design_loops(d).values():
         assert_agrees(L, loop_margins(L))
+
+
+@pytest.mark.parametrize("name", ["velocity_settling", "position_itae"])
+def test_batch_margins_equal_single_designs(name):
+    from dataclasses import replace
+
+    from symdesign.designs.batch import batch_design
+    from symdesign.designs.margins import MARGIN_KEYS, batch_margins
+    cfg = load_config(f"examples/{name}.toml")
+    J = [cfg.plant.J, 1.3 * cfg.plant.J, 0.8 * cfg.plant.J]
+    b = batch_margins(batch_design(cfg, {"J": J}))
+    for i, j in enumerate(J):
+        d = design(replace(cfg, plant=replace(cfg.plant, J=j)))
+        single = design_margins(d)
+        for loop, m in single.items():
+            for key in MARGIN_KEYS:
+                v = getattr(m, key)
+                got = b[loop][key][i]
+                if v is None:
+                    assert np.isnan(got), (loop, key)
+                else:
+                    assert got == pytest.approx(v, rel=1e-8), (loop, key)
+        assert bool(b["controller_stable"][i]) is controller_stable(d)
