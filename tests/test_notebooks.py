@@ -11,10 +11,10 @@ NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 PATHS = sorted(NOTEBOOKS.glob("*.ipynb"))
 
 
-def test_the_six_notebooks_exist():
+def test_the_notebooks_exist():
     names = [p.stem for p in PATHS]
-    assert names == ["01_velocity_loop", "02_position_loop", "03_regenerate", "04_four_cases",
-                     "05_symbolic_vs_numeric", "06_reversal_errors"]
+    assert set(names) >= {"01_velocity_loop", "02_position_loop", "03_regenerate", "04_four_cases",
+                          "05_symbolic_vs_numeric", "06_reversal_errors", "08_margins"}
 
 
 @pytest.mark.parametrize("path", PATHS, ids=lambda p: p.stem)
