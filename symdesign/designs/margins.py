@@ -276,7 +276,10 @@ def _polish(f, w: float, upper: float) -> float:
         except (FloatingPointError, ZeroDivisionError):
             return w
         if np.isfinite(flo) and np.isfinite(fhi) and flo * fhi < 0:
-            return float(brentq(f, lo, hi, xtol=1e-15 * max(1.0, w), rtol=4 * np.finfo(float).eps))
+            try:
+                return float(brentq(f, lo, hi, xtol=1e-15 * max(1.0, w), rtol=4 * np.finfo(float).eps))
+            except ValueError:                # a NaN inside the bracket (a pole): keep the root
+                return w
     return w
 
 

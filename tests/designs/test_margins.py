@@ -15,7 +15,9 @@ Tolerances: the margins themselves agree to 1e-6 relative (python-control finds 
 roots of a polynomial in ``z`` or ``j w`` of twice the loop's degree, with ``np.roots``; its error
 there is about 1e-9 and grows with the spread of the poles).  The frequency of the modulus
 margin is the argument of a flat minimum, known only to about ``sqrt(eps)`` relative to the
-curvature, so it is compared to 1e-4.
+curvature, so it is compared to 1e-4.  The delay margin agrees to the phase margin's
+1e-6 degrees over the crossover frequency, and the modulus margin to 1e-12 absolute (designs
+at the stability boundary have ``1/Ms`` near 1e-11, where only absolute accuracy exists).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from symdesign import config_from_dict, design, load_config
@@ -45,6 +47,12 @@ VALUE_RTOL = 1e-6
 PHASE_ATOL = 1e-6          # degrees
 FREQ_RTOL = 1e-6
 MODULUS_FREQ_RTOL = 1e-4
+#: |1 + L| is a difference of numbers of size |L| ~ 1: near the stability boundary (hypothesis
+#: finds designs with a closed-loop pole at z = 1, 1/Ms ~ 1e-11) only its absolute error,
+#: a few eps, is meaningful.
+MODULUS_ATOL = 1e-12
+#: Below this modulus margin a loop is on the stability boundary (see :func:`assert_agrees`).
+BOUNDARY = 1e-6
 
 
 def _reference(L: LoopTransfer) -> dict:
@@ -110,18 +118,36 @@ def _close(a, b, rtol, atol=0.0):
 
 def assert_agrees(L: LoopTransfer, m: Margins) -> None:
     ref = _reference(L)
+    # A loop passing within 1e-6 of -1 is on the stability boundary: there its gain and phase
+    # crossovers meet near -1 and their frequencies are ill-conditioned (python-control's and
+    # symdesign's differ by 3e-6 relative where 1/Ms = 1e-11); only the values are compared.
+    boundary = m.modulus_margin < BOUNDARY
+    if boundary:
+        freq_rtol = 1e-3
+    else:
+        freq_rtol = FREQ_RTOL
     if ref["gm"] is None:
         assert m.gain_margin is None
+    elif not _close(m.gain_margin_frequency, ref["wpc"], freq_rtol, 1e-9):
+        # python-control's root in z near z = 1 can be off (a digital inner loop at Ti = 6e-5
+        # has its phase crossover at theta = 1.5e-3, found 1.3 % off; a 40-digit evaluation
+        # puts it at symdesign's). Then its frequency must not be a crossover, and ours must.
+        def off_axis(w):
+            Lw = complex(L.response(w))
+            return abs(Lw.imag) / abs(Lw)
+        assert off_axis(ref["wpc"]) > 1e-6 and off_axis(m.gain_margin_frequency) < 1e-6, (m, ref)
+        assert m.gain_margin == pytest.approx(1 / abs(L.response(m.gain_margin_frequency)), rel=1e-12)
     else:
         assert _close(m.gain_margin, ref["gm"], VALUE_RTOL), (m, ref)
-        assert _close(m.gain_margin_frequency, ref["wpc"], FREQ_RTOL, 1e-9), (m, ref)
     if ref["pm"] is None:
         assert m.phase_margin is None and m.delay_margin is None
     else:
         assert _close(m.phase_margin, ref["pm"], 0.0, PHASE_ATOL), (m, ref)
-        assert _close(m.phase_margin_frequency, ref["wgc"], FREQ_RTOL), (m, ref)
+        assert _close(m.phase_margin_frequency, ref["wgc"], freq_rtol), (m, ref)
         if L.closed_loop_stable():
-            assert _close(m.delay_margin, ref["dm"], VALUE_RTOL), (m, ref)
+            # The phase margins agree to PHASE_ATOL degrees, so the delay margins to that over w.
+            slack = math.radians(PHASE_ATOL) / m.phase_margin_frequency
+            assert _close(m.delay_margin, ref["dm"], VALUE_RTOL, slack), (m, ref)
     # |S| and |T| on a dense grid: the exact peaks are at least as high, and close.
     S, T = _sensitivities(L, _dense(L))
     assert m.peak_sensitivity >= S.max() * (1 - 1e-12), (m, S.max())
@@ -133,13 +159,14 @@ def assert_agrees(L: LoopTransfer, m: Margins) -> None:
         at = abs(1.0 + complex(L.response(m.modulus_margin_frequency)))
         assert at == pytest.approx(m.modulus_margin, rel=1e-9), (m, at)
     if ref["sm"] is not None and np.isfinite(ref["sm"]):
-        assert m.modulus_margin <= ref["sm"] * (1 + VALUE_RTOL), (m, ref)
-        if abs(m.modulus_margin - ref["sm"]) <= VALUE_RTOL * ref["sm"] and m.modulus_margin_frequency \
+        assert m.modulus_margin <= ref["sm"] * (1 + VALUE_RTOL) + MODULUS_ATOL, (m, ref)
+        if abs(m.modulus_margin - ref["sm"]) <= VALUE_RTOL * ref["sm"] + MODULUS_ATOL \
+                and m.modulus_margin_frequency \
                 and not _close(m.modulus_margin_frequency, ref["wms"], MODULUS_FREQ_RTOL):
             # Two frequencies of one flat minimum (python-control leaves out w = pi/T): both
             # must give the same distance to -1.
             other = abs(1.0 + complex(L.response(ref["wms"])))
-            assert other == pytest.approx(m.modulus_margin, rel=VALUE_RTOL), (m, ref)
+            assert other == pytest.approx(m.modulus_margin, rel=VALUE_RTOL, abs=MODULUS_ATOL), (m, ref)
 
 
 def assert_bandwidth(L: LoopTransfer, m: Margins) -> None:
@@ -294,6 +321,19 @@ def _config(loop, method, J, Fc, Fv, Pv, Pp, Ts, PO, Tratio, omit):
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Cases hypothesis found: a spurious spring k ~ 1e-13 (the rounding of J a1 - K2 - Pv), a
+# digital inner loop at Ti = 6e-5 with its crossings near z = 1, a pole inside a polishing
+# bracket, and closed loops on the stability boundary (1/Ms ~ 1e-11).
+@example(loop="position", method="settling", J=0.013671875, Fc=0.0, Fv=0.0625, Pv=10.0, Pp=200.0,
+         Ts=0.03125, PO=1.0, Tratio=1.0, omit=False)
+@example(loop="position", method="settling", J=0.0005, Fc=1.0, Fv=0.001, Pv=10.0, Pp=200.0,
+         Ts=0.004, PO=1.0, Tratio=0.3, omit=False)
+@example(loop="position", method="itae", J=0.015151661934294524, Fc=0.25, Fv=0.08865745810098452,
+         Pv=120.78498928545511, Pp=244.0, Ts=0.048828125, PO=1.0, Tratio=1.5, omit=False)
+@example(loop="position", method="settling", J=0.015625, Fc=0.0, Fv=0.0625, Pv=110.0, Pp=5852.0,
+         Ts=0.048828125, PO=1.0, Tratio=1.5, omit=False)
+@example(loop="position", method="settling", J=0.015625, Fc=0.0, Fv=0.0625, Pv=108.0, Pp=5852.0,
+         Ts=0.048828125, PO=1.0, Tratio=1.5, omit=False)
 @given(loop=st.sampled_from(["velocity", "position"]), method=st.sampled_from(["settling", "itae"]),
        J=st.floats(5e-4, 2e-2), Fc=st.floats(0.0, 1.0), Fv=st.floats(1e-3, 0.1),
        Pv=st.floats(10.0, 400.0), Pp=st.floats(200.0, 8000.0), Ts=st.floats(0.004, 0.05),
