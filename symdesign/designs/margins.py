@@ -381,7 +381,10 @@ def loop_margins(loop: LoopTransfer) -> Margins:
         w180 = [_polish(lambda w: float(np.imag(L(w))) / max(abs(L(w)), 1e-300), w, upper)
                 if 0.0 < w < upper else w for w in w180]
         crossings = []
+        pole = 1e-12 * float(np.sum(np.abs(den)))
         for w in sorted(set(w180)):
+            if abs(complex(_evaluate(loop, den, w))) <= pole:
+                continue                       # a pole of L on the axis (z = 1, s = 0): not finite
             Lw = complex(L(w))
             if 0.0 <= w <= upper and np.isfinite(Lw) and Lw.real <= 0 and abs(Lw.imag) <= 1e-7 * abs(Lw) \
                     and abs(Lw) > 0:

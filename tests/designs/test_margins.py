@@ -126,17 +126,20 @@ def assert_agrees(L: LoopTransfer, m: Margins) -> None:
         freq_rtol = 1e-3
     else:
         freq_rtol = FREQ_RTOL
+    def off_axis(w):
+        Lw = complex(L.response(w))
+        return abs(Lw.imag) / abs(Lw)
     if ref["gm"] is None:
         assert m.gain_margin is None
-    elif not _close(m.gain_margin_frequency, ref["wpc"], freq_rtol, 1e-9):
-        # python-control's root in z near z = 1 can be off (a digital inner loop at Ti = 6e-5
+    elif m.gain_margin is None or not _close(m.gain_margin_frequency, ref["wpc"], freq_rtol, 1e-9):
+        # python-control's roots in z near z = 1 can be off (a digital inner loop at Ti = 6e-5
         # has its phase crossover at theta = 1.5e-3, found 1.3 % off; a 40-digit evaluation
-        # puts it at symdesign's). Then its frequency must not be a crossover, and ours must.
-        def off_axis(w):
-            Lw = complex(L.response(w))
-            return abs(Lw.imag) / abs(Lw)
-        assert off_axis(ref["wpc"]) > 1e-6 and off_axis(m.gain_margin_frequency) < 1e-6, (m, ref)
-        assert m.gain_margin == pytest.approx(1 / abs(L.response(m.gain_margin_frequency)), rel=1e-12)
+        # puts it at symdesign's), or spurious (beside the pole at z = 1). Then its frequency
+        # must not be a crossover, and ours, if any, must be one.
+        assert off_axis(ref["wpc"]) > 1e-6, (m, ref)
+        if m.gain_margin is not None:
+            assert off_axis(m.gain_margin_frequency) < 1e-6, (m, ref)
+            assert m.gain_margin == pytest.approx(1 / abs(L.response(m.gain_margin_frequency)), rel=1e-12)
     else:
         assert _close(m.gain_margin, ref["gm"], VALUE_RTOL), (m, ref)
     if ref["pm"] is None:
@@ -149,11 +152,16 @@ def assert_agrees(L: LoopTransfer, m: Margins) -> None:
             slack = math.radians(PHASE_ATOL) / m.phase_margin_frequency
             assert _close(m.delay_margin, ref["dm"], VALUE_RTOL, slack), (m, ref)
     # |S| and |T| on a dense grid: the exact peaks are at least as high, and close.
-    S, T = _sensitivities(L, _dense(L))
+    grid = _dense(L)
+    S, T = _sensitivities(L, grid)
     assert m.peak_sensitivity >= S.max() * (1 - 1e-12), (m, S.max())
-    assert m.peak_sensitivity <= S.max() * (1 + 1e-3), (m, S.max())
     assert m.peak_complementary_sensitivity >= T.max() * (1 - 1e-12)
-    assert m.peak_complementary_sensitivity <= T.max() * (1 + 1e-3)
+    # A sharp peak falls between grid points: refine the grid around the grid's maximum.
+    for peak, values in ((m.peak_sensitivity, S), (m.peak_complementary_sensitivity, T)):
+        i = int(np.argmax(values[1:-1]))                   # index into grid
+        fine = np.linspace(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)], 20001)
+        refined = max(values.max(), *(_sensitivities(L, fine)[0 if values is S else 1][1:-1]))
+        assert peak <= refined * (1 + 1e-3), (m, refined)     # a flat sup past the grid: 1e-3
     assert m.modulus_margin == pytest.approx(1.0 / m.peak_sensitivity, rel=1e-12)
     if m.modulus_margin_frequency is not None:
         at = abs(1.0 + complex(L.response(m.modulus_margin_frequency)))
@@ -334,6 +342,12 @@ def _config(loop, method, J, Fc, Fv, Pv, Pp, Ts, PO, Tratio, omit):
          Ts=0.048828125, PO=1.0, Tratio=1.5, omit=False)
 @example(loop="position", method="settling", J=0.015625, Fc=0.0, Fv=0.0625, Pv=108.0, Pp=5852.0,
          Ts=0.048828125, PO=1.0, Tratio=1.5, omit=False)
+@example(loop="position", method="settling", J=0.011992402076390275, Fc=0.99999, Fv=0.001, Pv=10.0,
+         Pp=200.0, Ts=0.0362294419270037, PO=15.07866502074431, Tratio=0.4375, omit=False)
+@example(loop="position", method="settling", J=0.015625, Fc=1.0, Fv=0.0625, Pv=10.0, Pp=377.0,
+         Ts=0.03125, PO=15.0, Tratio=1.0, omit=False)
+@example(loop="position", method="settling", J=0.015625, Fc=1.0, Fv=0.0625, Pv=10.0, Pp=200.0,
+         Ts=0.03125, PO=14.0, Tratio=1.0, omit=False)
 @given(loop=st.sampled_from(["velocity", "position"]), method=st.sampled_from(["settling", "itae"]),
        J=st.floats(5e-4, 2e-2), Fc=st.floats(0.0, 1.0), Fv=st.floats(1e-3, 0.1),
        Pv=st.floats(10.0, 400.0), Pp=st.floats(200.0, 8000.0), Ts=st.floats(0.004, 0.05),
