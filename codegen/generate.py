@@ -125,9 +125,14 @@ def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str,
 
 def _entry(spec: dict[str, Any], files: dict[str, str | bytes], source: dict[str, Any],
            report: dict[str, Any]) -> dict[str, Any]:
-    return {"spec_hash": spec_hash(spec), "source": source, "quantization": report,
-            "files": {f: _sha256(t.encode() if isinstance(t, str) else t)
-                      for f, t in sorted(files.items())}}
+    entry = {"spec_hash": spec_hash(spec), "source": source, "quantization": report,
+             "files": {f: _sha256(t.encode() if isinstance(t, str) else t)
+                       for f, t in sorted(files.items())}}
+    if "compensator_note" in spec:
+        # Only an unstable compensator is flagged, so every other entry stays as it was.
+        entry["controller_stable"] = False
+        entry["compensator_note"] = spec["compensator_note"]
+    return entry
 
 
 def _manifest_text(entries: dict[str, Any]) -> str:

@@ -315,7 +315,8 @@ class Codegen:
     Python module mirrors by rounding every operation to float32); ``realization`` is
     the outer law's form: ``"direct"`` (the polynomials' coefficients in ``q^-1``) or
     ``"delta"`` (the numerators in powers of the difference ``1 - q``, ``T`` times the
-    delta operator, whose coefficients do not cancel as the sample time shrinks).  The defaults give the files as they always were.
+    delta operator, whose coefficients do not cancel as the sample time shrinks).  The
+    defaults give the files as they always were.
 
     Examples
     --------
