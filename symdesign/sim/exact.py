@@ -42,14 +42,11 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
-import scipy.linalg
-from scipy.optimize import brentq
 
 from symdesign.config import Config
 from symdesign.sim.controller import Controller, Gains, check_controller
+from symdesign.sim.dense import ModeSet, Run, dense_trajectory
 from symdesign.sim.ode import simulate_dynamic
 from symdesign.sim.sampling import (
     C,
@@ -65,7 +62,6 @@ from symdesign.sim.sampling import (
     mode_matrices,
     start,
     timing,
-    trajectory,
 )
 from symdesign.sim.scenario import (
     DISTURBANCES,
@@ -81,10 +77,6 @@ from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Traject
 # symdesign.sim.scenario and symdesign.sim.controller; they are importable from here too.
 __all__ = ["Scenario", "SimulationError", "simulate", "simulate_coulomb", "reference_function",
            "DISTURBANCES", "STEP_DISTURBANCE", "SINE_DISTURBANCE", "Gains"]
-
-#: Points per dense step at which the friction mode's condition is checked.
-_SCAN = 8
-
 
 def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = None, *,
              gains: Gains | None = None) -> Trajectory:
@@ -153,113 +145,34 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
     if scenario.inner == "continuous" and gains is None:
         gains = Gains.of(controller)
     loop = controller.loop
-    T, ratio, per_inner, h, n_samples = timing(float(controller.T), int(controller.inner_ratio),
-                                               scenario)
+    T, ratio, per_inner, hd, n_samples = timing(float(controller.T), int(controller.inner_ratio),
+                                                scenario)
     mats = mode_matrices(cfg.plant, loop, scenario, gains)
     force = mats.pop("force")
     Fc = cfg.plant.Fc
     linear = Fc == 0.0
-    step_maps = {m: scipy.linalg.expm(M * h) for m, M in mats.items()}
+    digital = scenario.inner == "digital"
+    # The step: an inner sample of the digital inner loop (its force is held over it), or
+    # a whole outer sample of the continuous one (its command is held over it).
+    steps = ratio if digital else 1
+    h = T / steps
+    maps = ModeSet(mats, force, Fc, h)
     r_of = reference_function(cfg)
     y_index = Q if loop == "position" else V
-    z, rec, smp, events = start(controller)
-
-    def applied(zz):
-        return float(force @ zz)
-
-    def motor(zz):
-        return float(force @ zz - disturbance(scenario, zz))
+    z, _, smp, events = start(controller)
+    run = Run()
 
     def mode_at_rest(zz) -> int:
-        F = applied(zz)
         if linear:
             return SLIP_FORWARD
+        F = float(force @ zz)
         if abs(F) <= Fc:
             return STICK
         return SLIP_FORWARD if F > 0 else SLIP_BACKWARD
 
-    def record(t, zz, mode):
-        F = applied(zz)
-        rec["t"].append(t)
-        rec["q"].append(float(zz[Q]))
-        rec["v"].append(float(zz[V]))
-        rec["c"].append(float(zz[C]))
-        rec["u"].append(motor(zz))
-        rec["d"].append(disturbance(scenario, zz))
-        # While sticking, static friction balances the applied force.
-        rec["fr"].append(F if mode == STICK else mode * Fc + cfg.plant.Fv * float(zz[V]))
-        rec["mode"].append(mode)
-
-    scan_maps = {m: scipy.linalg.expm(M * h / _SCAN) for m, M in mats.items()}
-
-    def violated(zz, mode) -> bool:
-        if mode == STICK:
-            return abs(applied(zz)) > Fc
-        return mode * zz[V] < 0.0
-
-    def crossing(zz, mode) -> Callable[[float], float]:
-        M = mats[mode]
-        if mode == STICK:
-            return lambda s: applied(scipy.linalg.expm(M * s) @ zz) ** 2 - Fc**2
-        return lambda s: float((scipy.linalg.expm(M * s) @ zz)[V])
-
-    def locate(f, span: float) -> float:
-        """First root of ``f`` in ``(0, span]``; ``f(0) = 0`` (a mode just entered at its
-        boundary) is divided out, ``f(s)/s``, so the root at the start is not found again."""
-        g = f
-        if f(0.0) == 0.0:
-            g = lambda s: f(s) / s  # noqa: E731
-            lo = 1e-9 * span
-        else:
-            lo = 0.0
-        if g(lo) * g(span) > 0:
-            return span
-        return brentq(g, lo, span, xtol=1e-15 * T, rtol=4 * np.finfo(float).eps)
-
-    def advance(zz, mode, dt, t0):
-        """Propagate over ``dt`` (one dense step or less), locating mode switches.
-
-        The step is scanned at ``_SCAN`` points so that a switch and its reversal within
-        one step are both seen; the first one is located by root finding on the exact
-        solution.
-        """
-        remaining, t = dt, t0
-        while remaining > 1e-12 * T:
-            if linear:
-                Phi = step_maps[mode] if remaining == h else scipy.linalg.expm(mats[mode] * remaining)
-                return Phi @ zz, mode, t + remaining
-            sub = remaining / _SCAN
-            Phi = scan_maps[mode] if remaining == h else scipy.linalg.expm(mats[mode] * sub)
-            prev, hit = zz, None
-            for j in range(_SCAN):
-                nxt = Phi @ prev
-                if violated(nxt, mode):
-                    hit = j
-                    break
-                prev = nxt
-            if hit is None:
-                if mode == STICK:
-                    prev[V] = 0.0
-                return prev, mode, t + remaining
-            tau = locate(crossing(prev, mode), sub)
-            zz = scipy.linalg.expm(mats[mode] * tau) @ prev
-            zz[V] = 0.0
-            elapsed = hit * sub + tau
-            if mode == STICK:
-                F = applied(zz)
-                new = SLIP_FORWARD if F > 0 else SLIP_BACKWARD
-            else:
-                new = mode_at_rest(zz)
-            t += elapsed
-            remaining -= elapsed
-            events.append((t, mode, new))
-            record(t, zz, new)
-            check_chatter(events, t0 + dt + T, t)
-            mode = new
-        return zz, mode, t
-
     bound = divergence_bound(cfg.reference.amplitude, Fc, scenario.duration)
     mode = STICK if not linear else SLIP_FORWARD
+    orders = None                    # the order of the zero a mode starts at, per event function
     # A diverging loop is stopped by check_bounded below; numpy's overflow and invalid-value
     # warnings on its last step would only print lines before that one-line error.
     with np.errstate(over="ignore", invalid="ignore"):
@@ -269,26 +182,67 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
             y = float(z[y_index])
             c = finite(float(controller.outer_step(r, y)), "outer_step", k, T)
             z[C] = c
-            for i in range(ratio):
-                if scenario.inner == "digital":
+            for i in range(steps):
+                t0 = t + i * h
+                if digital:
                     z[U] = finite(float(controller.inner_step(c, float(z[Q]), float(z[V]))),
                                   "inner_step", k, T)
                 if mode == STICK:                  # a jump of the applied force may break it loose
                     new = mode_at_rest(z)
                     if new != mode:
-                        events.append((t + i * per_inner * h, mode, new))
-                        mode = new
+                        events.append((t0, mode, new))
+                        mode, orders = new, (1,)
                 if i == 0:
-                    for key, val in (("t", t), ("r", r), ("y", y), ("c", c), ("u", motor(z)),
+                    for key, val in (("t", t), ("r", r), ("y", y), ("c", c),
+                                     ("u", float(force @ z) - disturbance(scenario, z)),
                                      ("q", float(z[Q])), ("v", float(z[V]))):
                         smp[key].append(val)
-                    record(t, z, mode)
+                    run.samples.append(z.copy())
+                    run.sample_modes.append(mode)
                     if k == n_samples:
                         break
-                for j in range(per_inner):
-                    z, mode, t_end = advance(z, mode, h, t + (i * per_inner + j) * h)
-                    if not (i == ratio - 1 and j == per_inner - 1):
-                        record(t_end, z, mode)
-                check_bounded(z, bound, k, t_end)
+                run.starts.append(z)
+                run.modes.append(mode)
+                mm = maps[mode]
+                if orders is None:
+                    ok, end = mm.certify(z)
+                    if ok:                           # the common step: no event in it
+                        if mode == STICK:
+                            end[V] = 0.0
+                        z = end
+                        check_bounded(z, bound, k, t0 + h)
+                        continue
+                done, segments = 0.0, None
+                while True:
+                    s, zz, _ = mm.first_event(z, h - done, orders)
+                    orders = None
+                    if s is None:
+                        if mode == STICK:
+                            zz[V] = 0.0
+                        z = zz
+                        break
+                    done += s
+                    te = t0 + done
+                    zz = zz.copy()
+                    zz[V] = 0.0
+                    if mode == STICK:
+                        new = SLIP_FORWARD if float(force @ zz) > 0 else SLIP_BACKWARD
+                        new_orders = (2,)          # v = 0 and v' = 0 at a breakaway
+                    else:
+                        new = mode_at_rest(zz)
+                        new_orders = None if new == STICK else (1,)
+                    events.append((te, mode, new))
+                    if segments is None:
+                        segments = run.segments.setdefault(len(run.modes) - 1, [])
+                    segments.append((done, zz, new))
+                    check_chatter(events, te + T, te)
+                    mode, orders, z = new, new_orders, zz
+                    mm = maps[mode]
+                    if done >= h:
+                        break
+                check_bounded(z, bound, k, t0 + h)
 
-    return trajectory(loop, T, scenario, rec, smp, events, r_of, h, n_samples)
+    info = {"inner": scenario.inner, "disturbance": scenario.disturbance, "dense_step": hd,
+            "duration": n_samples * T}
+    return dense_trajectory(cfg, loop, T, scenario, maps, run, smp, events, info,
+                            steps=steps, per_step=(per_inner if digital else ratio * per_inner))

@@ -1,0 +1,198 @@
+"""The dense output of an exact Coulomb run, from the same exact solution.
+
+The exact simulator (:mod:`symdesign.sim.exact`) steps by samples: it keeps the state at
+the start of every step, its friction mode, and the located events inside a step
+(:class:`Run`).  :func:`dense_trajectory` evaluates the same exact solution
+``z(t) = e^{M (t - t_a)} z(t_a)`` of each piece at the output grid (``resolution``
+points per outer sample) and at the events, afterwards and vectorized over the steps: the
+output grid never enters the event search, so it cannot change the event sequence or the
+sampled outputs.  :class:`ModeSet` holds the three modes' transition maps
+(:class:`~symdesign.sim.propagation.ModeMaps`) with their event functions.
+
+Examples
+--------
+>>> import numpy as np
+>>> from symdesign.config import config_from_dict
+>>> from symdesign.sim.sampling import mode_matrices
+>>> from symdesign.sim.scenario import Scenario
+>>> cfg = config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+...                         "design": {"loop": "velocity", "Pv": 50.975}})
+>>> mats = mode_matrices(cfg.plant, "velocity", Scenario(inner="digital"), None)
+>>> force = mats.pop("force")
+>>> modes = ModeSet(mats, force, 0.28, 0.0005)
+>>> modes[0].nf, modes[1].nf                 # sticking: two event functions, slipping: one
+(2, 1)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from symdesign.config import Config
+from symdesign.sim.propagation import ModeMaps
+from symdesign.sim.sampling import N_STATE, ONE, S1, C, Q, V
+from symdesign.sim.scenario import SINE_DISTURBANCE, STEP_DISTURBANCE, Scenario
+from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
+
+__all__ = ["ModeSet", "Run", "dense_trajectory", "reference_values"]
+
+
+class ModeSet:
+    """The transition maps of the three friction modes over the step ``h``, made on first
+    use: slipping in direction ``m`` holds while ``m v > 0``, sticking while
+    ``|F| < Fc`` (``F = force @ z``).  ``Fc = 0``: one linear mode, no events."""
+
+    def __init__(self, mats: dict, force: np.ndarray, Fc: float, h: float) -> None:
+        self.mats, self.force, self.Fc, self.h = mats, np.asarray(force, dtype=float), Fc, h
+        self._maps: dict[int, ModeMaps] = {}
+
+    def rows(self, mode: int) -> np.ndarray:
+        """The event functions of ``mode`` (positive while it holds)."""
+        if self.Fc == 0.0:
+            return np.zeros((0, N_STATE))
+        if mode == STICK:
+            one = np.zeros(N_STATE)
+            one[ONE] = self.Fc
+            return np.array([one - self.force, one + self.force])
+        r = np.zeros((1, N_STATE))
+        r[0, V] = float(mode)
+        return r
+
+    def __getitem__(self, mode: int) -> ModeMaps:
+        m = self._maps.get(mode)
+        if m is None:
+            m = ModeMaps(self.mats[mode], self.rows(mode), self.h)
+            self._maps[mode] = m
+        return m
+
+
+@dataclass
+class Run:
+    """What an exact run keeps: the state and mode at each step's start, at each sample
+    (after the controller's update), and the events inside a step, per step index:
+    ``(offset in the step, state, new mode)``."""
+
+    starts: list = field(default_factory=list)
+    modes: list = field(default_factory=list)
+    samples: list = field(default_factory=list)
+    sample_modes: list = field(default_factory=list)
+    segments: dict = field(default_factory=dict)
+
+
+def reference_values(cfg: Config, t: np.ndarray) -> np.ndarray:
+    """``r(t)`` of the configuration's reference over an array of times.
+
+    Examples
+    --------
+    >>> from symdesign.config import config_from_dict
+    >>> cfg = config_from_dict({"plant": {"J": 1.0, "Fc": 0.0, "Fv": 0.0},
+    ...                         "design": {"loop": "position"}, "reference": {"kind": "ramp"}})
+    >>> reference_values(cfg, np.array([0.0, 0.5])).tolist()
+    [0.0, 0.5]
+    """
+    ref = cfg.reference
+    t = np.asarray(t, dtype=float)
+    if ref.kind == "step":
+        return np.full(t.shape, float(ref.amplitude))
+    if ref.kind == "ramp":
+        return ref.amplitude * t
+    return ref.amplitude * np.sin(ref.omega * t)
+
+
+def _output_rows(force: np.ndarray, scenario: Scenario) -> np.ndarray:
+    """Rows over ``z`` of ``q, v, c, F = u + d, d``."""
+    out = np.zeros((5, N_STATE))
+    out[0, Q], out[1, V], out[2, C] = 1.0, 1.0, 1.0
+    out[3] = force
+    if scenario.disturbance == "step":
+        out[4, ONE] = STEP_DISTURBANCE
+    elif scenario.disturbance == "sine":
+        out[4, S1] = SINE_DISTURBANCE[0]
+    return out
+
+
+def dense_trajectory(cfg: Config, loop: str, T: float, scenario: Scenario, modes: ModeSet,
+                     run: Run, smp: dict, events: list, info: dict[str, Any], *, steps: int,
+                     per_step: int) -> Trajectory:
+    """The :class:`Trajectory` of an exact run: the samples as the run took them, the
+    dense series on ``per_step`` points per step (``steps`` steps per outer sample) and at
+    every located event."""
+    OUT = _output_rows(modes.force, scenario)
+    h = modes.h
+    hd = h / per_step
+    n_steps = len(run.modes)
+    Z = np.array(run.starts, dtype=float).reshape(n_steps, N_STATE)
+    mode_of_step = np.array(run.modes, dtype=int)
+    vals = np.empty((n_steps, per_step, 5))
+    pmode = np.repeat(mode_of_step[:, None], per_step, axis=1)
+    step_maps: dict[int, np.ndarray] = {}
+    for m in (SLIP_FORWARD, SLIP_BACKWARD, STICK):
+        sel = mode_of_step == m
+        if not sel.any():
+            continue
+        E = scipy.linalg.expm(modes.mats[m] * hd)
+        step_maps[m] = E
+        D = np.empty((per_step, 5, N_STATE))
+        P = E
+        for i in range(per_step):
+            D[i] = OUT @ P
+            P = E @ P
+        vals[sel] = np.einsum("pij,sj->spi", D, Z[sel])
+    # Steps with events: the grid points after the first event come from their piece.
+    offsets = np.arange(1, per_step + 1) * hd
+    ev_t, ev_vals, ev_modes, ev_idx = [], [], [], []
+    for s_idx, segs in run.segments.items():
+        k, i_step = divmod(s_idx, steps)
+        t0 = k * T + i_step * h
+        bounds = [seg[0] for seg in segs] + [np.inf]
+        for n, (a, za, ma) in enumerate(segs):
+            ev_t.append(t0 + a)
+            ev_vals.append(OUT @ za)
+            ev_modes.append(ma)
+            count = int(np.searchsorted(offsets, a, side="left"))
+            ev_idx.append((k, 1 + i_step * per_step + count))
+            first = np.searchsorted(offsets, a, side="right")
+            last = np.searchsorted(offsets, bounds[n + 1], side="left")
+            if first >= last:
+                continue
+            mm = modes[ma]
+            zz = mm.propagate(za, float(offsets[first] - a))
+            E = step_maps.get(ma)
+            if E is None:
+                E = step_maps[ma] = scipy.linalg.expm(modes.mats[ma] * hd)
+            for p in range(first, last):
+                vals[s_idx, p] = OUT @ zz
+                pmode[s_idx, p] = ma
+                zz = E @ zz
+    n_samples = len(run.samples) - 1
+    NP = steps * per_step
+    S = np.array(run.samples, dtype=float).reshape(-1, N_STATE) @ OUT.T        # (n + 1, 5)
+    smode = np.array(run.sample_modes, dtype=int)
+    grid = vals.reshape(n_samples, NP, 5)
+    gmode = pmode.reshape(n_samples, NP)
+    dense = np.concatenate([S[:-1, None, :], grid[:, :-1, :]], axis=1).reshape(-1, 5)
+    dmode = np.concatenate([smode[:-1, None], gmode[:, :-1]], axis=1).reshape(-1)
+    tt = (np.arange(n_samples)[:, None] * T + np.arange(NP)[None, :] * hd).reshape(-1)
+    dense = np.concatenate([dense, S[-1:]])
+    dmode = np.concatenate([dmode, smode[-1:]])
+    tt = np.concatenate([tt, [n_samples * T]])
+    if ev_t:
+        order = sorted(range(len(ev_t)), key=lambda j: (ev_idx[j], ev_t[j]))
+        pos = np.array([ev_idx[j][0] * NP + ev_idx[j][1] for j in order])
+        tt = np.insert(tt, pos, np.array(ev_t)[order])
+        dense = np.insert(dense, pos, np.array(ev_vals)[order], axis=0)
+        dmode = np.insert(dmode, pos, np.array(ev_modes, dtype=int)[order])
+    qq, vv, cc, FF, dd = (np.ascontiguousarray(dense[:, j]) for j in range(5))
+    # While sticking, static friction balances the applied force.
+    fr = np.where(dmode == STICK, FF, dmode * modes.Fc + cfg.plant.Fv * vv)
+    rr = reference_values(cfg, tt)
+    return Trajectory(
+        loop=loop, T=T, t=tt, r=rr, y=qq if loop == "position" else vv, c=cc, u=FF - dd,
+        q=qq, v=vv, d=dd, friction=fr, mode=dmode.astype(int),
+        tk=np.array(smp["t"]), rk=np.array(smp["r"]), yk=np.array(smp["y"]),
+        ck=np.array(smp["c"]), uk=np.array(smp["u"]), qk=np.array(smp["q"]),
+        vk=np.array(smp["v"]), events=events, info=info)

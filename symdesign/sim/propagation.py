@@ -1,0 +1,282 @@
+"""Exact propagation of one friction mode over a step, with its events located.
+
+In a friction mode the loop is linear, ``z' = M z`` (:func:`~symdesign.sim.sampling.mode_matrices`),
+so over a step of length ``h`` its motion is ``z(s) = e^{Ms} z(0)``.  A mode holds while
+its *event functions* stay positive — ``m v`` while slipping in direction ``m``,
+``Fc - F`` and ``Fc + F`` while sticking (``F = u + d``) — each a row over the state,
+``g(s) = r e^{Ms} z(0)``, a short sum of exponentials (and polynomials) in ``s``.
+
+:class:`ModeMaps` holds, once per run, mode and step length, the transition maps of the
+step and of its dyadic parts ``h / 2**j`` (``scipy.linalg.expm``), and the Taylor
+polynomials of the motion over the ``2**L`` parts of length ``dT = h / 2**L`` of a step,
+``L`` the least level at which a degree ``K <= 30`` leaves a remainder below ``1e-22`` of
+the state (from the norms of the actual powers of the balanced ``M``):
+
+* **No event can be missed.**  On each part, ``g(a + x dT) = sum_k c_k x^k`` with the
+  coefficients one matrix–vector product from the state at the step's start; for ``x``
+  in ``[0, 1]``, ``g >= c_0 + min(c_1, 0) - sum_{k>=2} |c_k|``.  A part on which that
+  bound is positive holds no zero; only the parts where it is not are searched, on
+  their polynomial (its real zeros, polished by Newton's method).
+* **None is found that is not there.**  A zero counts only where the polynomial
+  crosses from positive to non-positive; a zero at the start of a mode (the event that
+  entered it: ``v = 0`` after a breakaway or a reversal) is divided out (``g(s)/s`` or
+  ``g(s)/s^2``), so it is not found again.
+
+The search depends only on the step, never on an output resolution, so the event
+sequence is the same whatever dense output is asked for afterwards.
+
+Examples
+--------
+>>> M = np.zeros((2, 2)); M[0, 1] = -1.0          # g = z0 - s z1: a zero at s = 0.3
+>>> maps = ModeMaps(M, np.array([[1.0, 0.0]]), 1.0)
+>>> ev = maps.first_event(np.array([0.3, 1.0]), 1.0)
+>>> round(ev[0], 15), ev[2]
+(0.3, 0)
+>>> maps.first_event(np.array([1.5, 1.0]), 1.0)[0] is None    # the zero is past the step
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+__all__ = ["ModeMaps", "MAX_TAYLOR_LEVEL"]
+
+#: At most this many halvings of a step down to the Taylor parts (2**10 parts).
+MAX_TAYLOR_LEVEL = 10
+#: The largest Taylor degree.
+_MAX_DEGREE = 30
+#: The Taylor remainder's bound, relative to the state.
+_REMAINDER = 1e-22
+#: A zero of the Taylor polynomial counts when its imaginary part is below this.
+_IMAG_TOL = 1e-7
+
+
+class ModeMaps:
+    """Transition maps of ``z' = M z`` over ``h`` and its dyadic parts, and the exact
+    search for the first zero of the event functions ``rows @ z`` (positive while the
+    mode holds).
+
+    Parameters
+    ----------
+    M
+        The mode's matrix.
+    rows
+        Event functions, one row each (shape ``(n_f, n)``; ``n_f = 0``: no events).
+    h
+        The step length.
+    """
+
+    def __init__(self, M: np.ndarray, rows: np.ndarray, h: float) -> None:
+        self.M = np.asarray(M, dtype=float)
+        n = self.M.shape[0]
+        self.n = n
+        self.rows = np.asarray(rows, dtype=float).reshape(-1, n)
+        self.nf = self.rows.shape[0]
+        self.h = float(h)
+        self.level, K = _taylor_level(self.M, self.h)
+        L = self.level
+        self.parts = 2**L
+        self.dT = self.h / 2.0**L
+        self.degree = K
+        self._phi: dict[int, np.ndarray] = {}
+        P = np.empty((K + 1, n, n))      # (M dT)^k / k!: the motion over [0, dT], x = s / dT
+        P[0] = np.eye(n)
+        MdT = self.M * self.dT
+        for k in range(1, K + 1):
+            P[k] = MdT @ P[k - 1] / k
+        self.taylor = P
+        if self.nf:
+            TR = np.einsum("fi,kij->kfj", self.rows, P)                 # (K+1, n_f, n)
+            pw = self._powers()                                          # e^{M i dT}
+            self.part_rows = np.einsum("kfj,ijm->ikfm", TR, pw)          # (parts, K+1, n_f, n)
+            self.taylor_rows = TR
+            self._step = np.vstack([self.phi(0), self.part_rows.reshape(-1, n)])
+
+    # ------------------------------------------------------------------ maps
+    def phi(self, level: int) -> np.ndarray:
+        """``e^{M h / 2**level}``."""
+        P = self._phi.get(level)
+        if P is None:
+            P = scipy.linalg.expm(self.M * (self.h / 2.0**level))
+            self._phi[level] = P
+        return P
+
+    def _powers(self) -> np.ndarray:
+        """``e^{M i dT}`` for ``i = 0 .. parts - 1``, by doubling from the dyadic maps."""
+        pw = np.eye(self.n)[None]
+        for j in range(self.level - 1, -1, -1):       # append the block times e^{M 2**(L-1-j) dT}
+            pw = np.concatenate([pw, np.matmul(self.phi(j + 1), pw)])
+        return pw
+
+    # ------------------------------------------------------------ propagation
+    def propagate(self, z: np.ndarray, s: float) -> np.ndarray:
+        """``e^{M s} z`` for ``0 <= s <= h``: dyadic maps for the multiples of ``dT`` and
+        the Taylor polynomial for the rest."""
+        L = self.level
+        n_parts = min(int(s / self.dT), self.parts)
+        if n_parts * self.dT > s:
+            n_parts -= 1
+        rest = s - n_parts * self.dT
+        for j in range(L + 1):
+            if n_parts & (1 << (L - j)):
+                z = self.phi(j) @ z
+        if rest > 0.0:
+            z = self._taylor_state(z, rest / self.dT)
+        return z
+
+    def _taylor_state(self, z: np.ndarray, x: float) -> np.ndarray:
+        C = self.taylor @ z                                 # (K+1, n)
+        out = C[-1].copy()
+        for k in range(self.degree - 1, -1, -1):
+            out = out * x + C[k]
+        return out
+
+    # ----------------------------------------------------------- event search
+    def certify(self, z: np.ndarray) -> tuple[bool, np.ndarray]:
+        """``(no event on the whole step, z at its end)`` — the common step's one product."""
+        if not self.nf:
+            return True, self.phi(0) @ z
+        y = self._step @ z
+        C = y[self.n:].reshape(self.parts, self.degree + 1, self.nf)
+        lb = C[:, 0] + np.minimum(C[:, 1], 0.0) - np.abs(C[:, 2:]).sum(axis=1)
+        return bool(lb.min() > 0.0), y[: self.n]
+
+    def first_event(self, z: np.ndarray, length: float, orders: tuple[int, ...] | None = None
+                    ) -> tuple[float | None, np.ndarray, int]:
+        """The first zero of an event function on ``(0, length]`` (``length <= h``).
+
+        ``orders`` gives, per event function, the order of a zero it has at ``s = 0``
+        (the event that started the mode), divided out.  Returns ``(s, z(s), f)`` with
+        ``f`` the function's index, or ``(None, z(length), -1)``.
+        """
+        if not self.nf:
+            return None, self.propagate(z, length), -1
+        full = min(int(length / self.dT), self.parts)
+        if full * self.dT > length:
+            full -= 1
+        last = (length - full * self.dT) / self.dT
+        if last <= 1e-15:
+            last = 0.0
+        count = full + (1 if last > 0.0 else 0)
+        if count == 0:
+            return None, z, -1
+        K = self.degree
+        rows = self.part_rows[:count].reshape(-1, self.n)
+        C = (rows @ z).reshape(count, K + 1, self.nf)
+        xmax = np.ones(count)
+        if last > 0.0:
+            xmax[-1] = last
+        w = xmax[:, None] ** np.arange(K + 1)[None, :]                   # (count, K+1)
+        Cw = C * w[:, :, None]
+        lb = Cw[:, 0] + np.minimum(Cw[:, 1], 0.0) - np.abs(Cw[:, 2:]).sum(axis=1)
+        deflate = orders is not None and any(orders)
+        if deflate:
+            lb = lb.copy()
+            lb[0] = -1.0                                   # the first part is searched
+        for i in np.nonzero(lb.min(axis=1) <= 0.0)[0]:
+            i = int(i)
+            zi = z if i == 0 else self.propagate(z, i * self.dT)
+            hit = self._taylor_search(zi, float(xmax[i]), orders if i == 0 else None)
+            if hit is not None:
+                return (i + hit[0]) * self.dT, hit[1], hit[2]
+        end = self.phi(0) @ z if length == self.h else self.propagate(z, length)
+        return None, end, -1
+
+    def _taylor_search(self, z: np.ndarray, xmax: float, orders) -> tuple[float, np.ndarray, int] | None:
+        """First crossing of an event function's Taylor polynomial on ``(0, xmax]``
+        (``x = s / dT``, ``xmax <= 1``): ``(x, z(x dT), f)`` or ``None``."""
+        coef = self.taylor_rows @ z                         # (K+1, n_f)
+        best, best_f = None, -1
+        for f in range(self.nf):
+            c = coef[:, f].copy()
+            m = orders[f] if orders is not None else 0
+            if m:
+                c = c[m:]
+            x = _first_sign_change(c, xmax)
+            if x is not None and (best is None or x < best):
+                best, best_f = x, f
+        if best is None:
+            return None
+        return best, self._taylor_state(z, best), best_f
+
+
+def _taylor_level(M: np.ndarray, h: float) -> tuple[int, int]:
+    """The least level ``L`` (and its degree ``K``) at which the Taylor polynomial of
+    ``e^{M s}`` over ``s`` in ``[0, h / 2**L]`` has a remainder below :data:`_REMAINDER`:
+    ``sum_{k > K} ||(M_b dT)^k|| / k!``, from the norms of the actual powers of the
+    balanced ``M_b`` (so a nilpotent stick mode needs no halving at all)."""
+    Mb = scipy.linalg.matrix_balance(M, permute=False)[0] if M.size else M
+    n_terms = _MAX_DEGREE + 40
+    lognorm = np.full(n_terms + 1, -np.inf)          # log ||M_b^k||
+    lognorm[0] = 0.0
+    P, acc = np.eye(M.shape[0]), 0.0
+    for k in range(1, n_terms + 1):
+        P = Mb @ P
+        nrm = float(np.abs(P).sum(axis=1).max())
+        if nrm == 0.0:
+            break
+        acc += math.log(nrm)
+        lognorm[k] = acc
+        P = P / nrm
+    logfact = np.array([math.lgamma(k + 1) for k in range(n_terms + 1)])
+    for L in range(MAX_TAYLOR_LEVEL + 1):
+        logd = math.log(h / 2.0**L) if h > 0 else -np.inf
+        terms = np.exp(np.minimum(lognorm + np.arange(n_terms + 1) * logd - logfact, 700.0))
+        tails = np.cumsum(terms[::-1])[::-1]            # tails[k] = sum_{j >= k} terms[j]
+        ok = np.nonzero(tails[1:] < _REMAINDER)[0]     # degree K: tails[K + 1] below the bound
+        if len(ok) and ok[0] <= _MAX_DEGREE and terms[-1] < _REMAINDER * 1e-3:
+            return L, max(int(ok[0]), 2)
+    return MAX_TAYLOR_LEVEL, _MAX_DEGREE
+
+
+def _first_sign_change(c: np.ndarray, xmax: float) -> float | None:
+    """The first ``x`` in ``(0, xmax]`` where ``p(x) = sum c_k x^k`` crosses from positive
+    to non-positive, or ``None``; ``0.0`` when ``p`` is already negative at (or just
+    after) ``x = 0``."""
+    scale = float(np.abs(c).max())
+    if scale == 0.0:
+        return None
+    keep = np.nonzero(np.abs(c) > 1e-30 * scale)[0]
+    c = c[: keep[-1] + 1]
+    first = c[keep[0]]
+    if first < 0.0:                                 # negative at once: the mode is left at 0
+        return 0.0
+    # p(x) >= c0 - sum_{k>=1} |c_k| xmax^k: no zero when that stays positive.
+    if c[0] > 0.0 and c[0] - float(np.abs(c[1:]) @ (xmax ** np.arange(1, len(c)))) > 0.0:
+        return None
+    if len(c) == 1:
+        return None
+    pr = c[::-1]
+    roots = np.roots(pr)
+    cand = sorted(float(r.real) for r in roots
+                  if abs(r.imag) <= _IMAG_TOL * max(1.0, abs(r))
+                  and 0.0 < r.real <= xmax * (1 + 1e-9) + 1e-12)
+    for x in cand:
+        x = _polish(c, x)
+        if not 0.0 < x <= xmax * (1 + 1e-12):
+            continue
+        eta = max(1e-9 * x, 1e-15)
+        before, after = np.polyval(pr, max(x - eta, 0.0)), np.polyval(pr, x + eta)
+        if before > 0.0 >= after:
+            return float(min(x, xmax))
+    return None
+
+
+def _polish(c: np.ndarray, x: float) -> float:
+    """Newton on the polynomial ``sum c_k x^k`` from ``x`` (a few steps)."""
+    dc = c[1:] * np.arange(1, len(c))
+    pr, dpr = c[::-1], dc[::-1]
+    for _ in range(8):
+        p = np.polyval(pr, x)
+        dp = np.polyval(dpr, x)
+        if dp == 0.0 or not math.isfinite(p / dp):
+            break
+        step = p / dp
+        x -= step
+        if abs(step) <= 1e-16 * max(abs(x), 1e-300):
+            break
+    return x
