@@ -375,6 +375,207 @@ def bench_scenario(loop: str, disturbance: str, duration: float, repeat: int) ->
             "T": cfg.design.sample_time, "rows": out}
 
 
+# ========================================================================== targets
+# The exact simulator against an event-located solve_ivp DOP853 (rtol 1e-10) formulation
+# of the same hybrid loop, held here: both loops, continuous and digital inner loops, and
+# the fast velocity loop (T = 2 ms, sinusoid, stick-slip at every reversal); and the whole
+# process ``symdesign simulate CFG --duration 60 --trace F.csv`` on the fast loop.
+
+FAST = ROOT / "benchmarks" / "fast_velocity.toml"
+#: (name, configuration); simulated seconds per inner-loop kind in TARGET_DURATION.
+TARGET_CASES = (
+    ("velocity", LOOPS["velocity"]),
+    ("position", LOOPS["position"]),
+    ("fast velocity", FAST),
+)
+TARGET_DURATION = {"continuous": 10.0, "digital": 2.0}
+#: The warm-up run of each row (imports, caches) simulates this long.
+WARMUP_DURATION = 0.1
+TARGET_ROW = "solve_ivp DOP853 rtol=1e-10 atol=1e-12"
+
+
+def solve_ivp_hybrid(cfg, ctl, inner: str, duration: float, method: str = "DOP853",
+                     rtol: float = 1e-10, atol: float = 1e-12) -> dict:
+    """The hybrid stick-slip loop for ``solve_ivp`` with events, no disturbance, with the
+    continuous inner loop (state ``q, v, w``) or the controller's digital ``inner_step``
+    held over ``Ti`` (state ``q, v``); the integration restarts at every event and at every
+    step of the held signals.  Returns the sampled outputs and the number of events."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from symdesign.sim.exact import reference_function
+    p = loop_parameters(cfg, ctl, "none")
+    J, Fc, Fv, K1, K2, Pv, Pp, T = (p[k] for k in ("J", "Fc", "Fv", "K1", "K2", "Pv", "Pp", "T"))
+    position = p["position"]
+    digital = inner == "digital"
+    ratio = cfg.design.inner_ratio
+    h = T / ratio if digital else T
+    steps = ratio if digital else 1
+    r_of = reference_function(cfg)
+    n = _samples(T, duration)
+    held = [0.0, 0.0]                                    # c, u
+
+    def force(x):
+        return held[1] if digital else x[2] - K1 * x[1] - K2 * x[0]
+
+    def rhs(mode):
+        def f(t, x):
+            c = held[0]
+            rv = Pp * (c - x[0]) if position else c
+            v = 0.0 if mode == 0 else x[1]
+            dw = [] if digital else [Pv * (rv - v)]
+            if mode == 0:
+                return [0.0, 0.0, *dw]
+            return [x[1], (force(x) - mode * Fc - Fv * x[1]) / J, *dw]
+        return f
+
+    def at_rest(x) -> int:
+        F = force(x)
+        if abs(F) <= Fc:
+            return 0
+        return 1 if F > 0 else -1
+
+    def event_functions(mode, t_start, order):
+        if mode == 0:
+            def hi(t, x):
+                return force(x) - Fc
+            def lo(t, x):
+                return force(x) + Fc
+            hi.terminal, hi.direction = True, 1
+            lo.terminal, lo.direction = True, -1
+            return [hi, lo]
+        def g(t, x):                                     # v, the zero it starts at divided out
+            s = t - t_start
+            if order and s <= 0.0:
+                return float(mode)
+            return x[1] / s**order if order else x[1]
+        g.terminal, g.direction = True, -mode
+        return [g]
+
+    x = np.zeros(2 if digital else 3)
+    mode, events, yk = 0, 0, []
+    ctl.reset()
+    for k in range(n + 1):
+        t = k * T
+        y = float(x[0] if position else x[1])
+        yk.append(y)
+        held[0] = float(ctl.outer_step(r_of(t), y))
+        if k == n:
+            break
+        for i in range(steps):
+            t0 = t + i * h
+            if digital:
+                held[1] = float(ctl.inner_step(held[0], float(x[0]), float(x[1])))
+            order = 0
+            if mode == 0:
+                new = at_rest(x)
+                if new != mode:
+                    events += 1
+                    mode, order = new, 1
+            s, t1, switches = t0, t0 + h, 0
+            while t1 - s > 1e-12 * T:
+                sol = solve_ivp(rhs(mode), (s, t1), x, method=method, rtol=rtol, atol=atol,
+                                events=event_functions(mode, s, order))
+                x = np.array(sol.y[:, -1])
+                if sol.status != 1:
+                    break
+                s = float(sol.t[-1])
+                x[1] = 0.0
+                if mode == 0:
+                    mode, order = (1 if force(x) > 0 else -1), 2
+                else:
+                    mode = at_rest(x)
+                    order = 0 if mode == 0 else 1
+                events += 1
+                switches += 1
+                if switches > MAX_EVENTS_PER_INTERVAL:
+                    raise RuntimeError(f"more than {MAX_EVENTS_PER_INTERVAL} events in sample {k}")
+    return {"yk": yk, "events": events}
+
+
+def bench_targets(repeat: int, process_repeat: int, process_duration: float) -> dict:
+    """The target rows: simulated seconds per wall second of symdesign and of the
+    DOP853 formulation, interleaved, and the whole ``symdesign simulate`` process."""
+    from symdesign import load_config
+    from symdesign.sim.exact import Scenario, simulate
+    from symdesign.sim.loader import generated_controller
+    rows = []
+    for name, path in TARGET_CASES:
+        cfg = load_config(path)
+        ctl = generated_controller(cfg)
+        for inner in ("continuous", "digital"):
+            wall_sym, wall_ivp = [], []
+            for rep in range(repeat + 1):                # rep 0 is a short warm-up
+                duration = TARGET_DURATION[inner] if rep else WARMUP_DURATION
+                sc = Scenario(duration=duration, inner=inner)
+                t = time.perf_counter()
+                tr = simulate(cfg, ctl, sc)
+                dt_sym = time.perf_counter() - t
+                t = time.perf_counter()
+                ref = solve_ivp_hybrid(cfg, generated_controller(cfg), inner, duration)
+                dt_ivp = time.perf_counter() - t
+                if rep:
+                    wall_sym.append(dt_sym)
+                    wall_ivp.append(dt_ivp)
+            simulated = tr.info["duration"]
+            rows.append({"case": name, "config": str(Path(path).relative_to(ROOT)), "inner": inner,
+                         "simulated": simulated, "symdesign": statistics.median(wall_sym),
+                         "solve_ivp": statistics.median(wall_ivp), "events": len(tr.events),
+                         "events_ivp": ref["events"], "dy": _accuracy(tr.yk.tolist(), ref["yk"])})
+            print(f"  {name}, {inner}: done", file=sys.stderr)
+    # The whole process on the fast loop, against the formulation in process.
+    exe = Path(sys.executable).with_name("symdesign")
+    with tempfile.TemporaryDirectory(prefix="symdesign-bench-trace-") as tmp:
+        trace = Path(tmp) / "F.csv"
+        cmd = [str(exe), "simulate", str(FAST), "--duration", f"{process_duration:g}",
+               "--trace", str(trace)]
+        walls = []
+        for rep in range(process_repeat + 1):            # rep 0 fills the generated-code cache
+            t = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            if rep:
+                walls.append(time.perf_counter() - t)
+        lines = len(trace.read_text().splitlines()) - 1
+    cfg = load_config(FAST)
+    t = time.perf_counter()
+    solve_ivp_hybrid(cfg, generated_controller(cfg), "continuous", process_duration)
+    ivp = time.perf_counter() - t
+    process = {"command": " ".join(["symdesign", "simulate", str(FAST.relative_to(ROOT)),
+                                    "--duration", f"{process_duration:g}", "--trace", "F.csv"]),
+               "wall": statistics.median(walls), "runs": walls, "trace_rows": lines,
+               "solve_ivp": ivp, "duration": process_duration}
+    return {"rows": rows, "process": process}
+
+
+def report_targets(results: dict, argv: list[str]) -> str:
+    m = results["machine"]
+    tg = results["targets"]
+    lines = ["symdesign benchmark: exact simulator stepping by samples vs an event-located "
+             "solve_ivp DOP853 (rtol 1e-10, atol 1e-12) formulation",
+             f"date: {results['date']}",
+             "command: " + " ".join([".venv/bin/python", "benchmarks/bench_simulate.py", *argv]),
+             (f"machine: Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}; "
+              f"{m['platform']}; CPU: {m['cpu']}; nproc {m['nproc']}"),
+             "BLAS threads: " + results["blas"],
+             f"load average before / after: {results['load_before']} / {results['load_after']}",
+             "NOTE: wall times on a shared machine; compare the ratios, measured side by side.", "",
+             f"{'case':<14} {'inner':<10} {'sim s':>5} {'symdesign sim s/s':>17} "
+             f"{'DOP853 sim s/s':>14} {'ratio':>7} {'dy':>8} {'events':>11}"]
+    for r in tg["rows"]:
+        a, b = r["simulated"] / r["symdesign"], r["simulated"] / r["solve_ivp"]
+        lines.append(f"{r['case']:<14} {r['inner']:<10} {r['simulated']:>5g} {a:>17.3g} {b:>14.3g} "
+                     f"{a / b:>6.1f}x {_g(r['dy'], '.1e'):>8} {r['events']:>5}/{r['events_ivp']:<5}")
+    pr = tg["process"]
+    lines += ["", f"whole process: {pr['command']} ({pr['trace_rows']} trace rows; cache warm)",
+              f"  process wall {pr['wall']:.3g} s (median of {len(pr['runs'])}); DOP853 formulation "
+              f"in process for {pr['duration']:g} s: {pr['solve_ivp']:.3g} s; ratio "
+              f"{pr['solve_ivp'] / pr['wall']:.1f}x",
+              "", "'sim s/s' = simulated seconds per wall second (median); 'ratio' = symdesign's "
+              "rate / DOP853's; 'dy' = max_k |y_k - y_k(DOP853)| / max_k |y_k(DOP853)|; "
+              "'events' = friction-mode switches, symdesign / DOP853."]
+    return "\n".join(lines)
+
+
 # ============================================================================ report
 def machine_info() -> dict:
     import control
@@ -490,6 +691,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--blas-threads", type=int, default=1,
                    help="pin OPENBLAS/OMP/MKL threads (default 1; 0 leaves the environment)")
     p.add_argument("--json", default=None, help="also write raw results as JSON")
+    p.add_argument("--targets", action="store_true",
+                   help="only the target comparison: symdesign against the DOP853 formulation on "
+                        "both loops, continuous and digital inner loops, the fast velocity loop and "
+                        "the whole simulate process")
+    p.add_argument("--process-duration", type=float, default=60.0,
+                   help="simulated seconds of the whole-process run (default 60)")
+    p.add_argument("--process-repeat", type=int, default=3,
+                   help="timed whole-process runs (default 3)")
     args = p.parse_args(argv)
     if args.repeat < 1 or not args.duration > 0 or not args.pc_time_limit > 0:
         p.error("--repeat must be >= 1, --duration and --pc-time-limit > 0")
@@ -505,6 +714,16 @@ def main(argv: list[str] | None = None) -> int:
         results = {"date": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
                    "machine": machine_info(), "blas": blas, "load_before": _loadavg(),
                    "scenarios": []}
+        if args.targets:
+            print("timing the targets: symdesign, solve_ivp DOP853 ...", file=sys.stderr)
+            results["targets"] = bench_targets(args.repeat, args.process_repeat,
+                                               args.process_duration)
+            results["load_after"] = _loadavg()
+            print(report_targets(results, argv))
+            if args.json:
+                Path(args.json).write_text(json.dumps(results, indent=1, default=float))
+                print(f"\nwrote {args.json}")
+            return 0
         for loop in LOOPS:
             for dist in DISTURBANCES:
                 print(f"timing {loop} loop, disturbance {dist}: symdesign, solve_ivp ...",

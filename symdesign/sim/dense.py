@@ -38,7 +38,7 @@ from symdesign.sim.sampling import N_STATE, ONE, S1, C, Q, V
 from symdesign.sim.scenario import SINE_DISTURBANCE, STEP_DISTURBANCE, Scenario
 from symdesign.sim.trajectory import SLIP_BACKWARD, SLIP_FORWARD, STICK, Trajectory
 
-__all__ = ["ModeSet", "Run", "dense_trajectory", "reference_values"]
+__all__ = ["ModeSet", "Run", "dense_trajectory", "reference_values", "disturbance_row"]
 
 
 class ModeSet:
@@ -103,15 +103,28 @@ def reference_values(cfg: Config, t: np.ndarray) -> np.ndarray:
     return ref.amplitude * np.sin(ref.omega * t)
 
 
+def disturbance_row(scenario: Scenario, size: int = N_STATE) -> np.ndarray:
+    """The row over ``z`` of the disturbance ``d``.
+
+    Examples
+    --------
+    >>> disturbance_row(Scenario(disturbance="step"))[ONE]
+    np.float64(-1.0)
+    """
+    row = np.zeros(size)
+    if scenario.disturbance == "step":
+        row[ONE] = STEP_DISTURBANCE
+    elif scenario.disturbance == "sine":
+        row[S1] = SINE_DISTURBANCE[0]
+    return row
+
+
 def _output_rows(force: np.ndarray, scenario: Scenario) -> np.ndarray:
     """Rows over ``z`` of ``q, v, c, F = u + d, d``."""
     out = np.zeros((5, N_STATE))
     out[0, Q], out[1, V], out[2, C] = 1.0, 1.0, 1.0
     out[3] = force
-    if scenario.disturbance == "step":
-        out[4, ONE] = STEP_DISTURBANCE
-    elif scenario.disturbance == "sine":
-        out[4, S1] = SINE_DISTURBANCE[0]
+    out[4] = disturbance_row(scenario)
     return out
 
 
@@ -129,19 +142,25 @@ def dense_trajectory(cfg: Config, loop: str, T: float, scenario: Scenario, modes
     mode_of_step = np.array(run.modes, dtype=int)
     vals = np.empty((n_steps, per_step, 5))
     pmode = np.repeat(mode_of_step[:, None], per_step, axis=1)
-    step_maps: dict[int, np.ndarray] = {}
+    grids: dict[int, np.ndarray] = {}
+
+    def grid_rows(m: int) -> np.ndarray:
+        """``OUT e^{M i hd}`` for ``i = 0 .. per_step``."""
+        D = grids.get(m)
+        if D is None:
+            E = scipy.linalg.expm(modes.mats[m] * hd)
+            D = np.empty((per_step + 1, 5, N_STATE))
+            P = np.eye(N_STATE)
+            for i in range(per_step + 1):
+                D[i] = OUT @ P
+                P = E @ P
+            grids[m] = D
+        return D
+
     for m in (SLIP_FORWARD, SLIP_BACKWARD, STICK):
         sel = mode_of_step == m
-        if not sel.any():
-            continue
-        E = scipy.linalg.expm(modes.mats[m] * hd)
-        step_maps[m] = E
-        D = np.empty((per_step, 5, N_STATE))
-        P = E
-        for i in range(per_step):
-            D[i] = OUT @ P
-            P = E @ P
-        vals[sel] = np.einsum("pij,sj->spi", D, Z[sel])
+        if sel.any():
+            vals[sel] = np.einsum("pij,sj->spi", grid_rows(m)[1:], Z[sel])
     # Steps with events: the grid points after the first event come from their piece.
     offsets = np.arange(1, per_step + 1) * hd
     ev_t, ev_vals, ev_modes, ev_idx = [], [], [], []
@@ -159,15 +178,9 @@ def dense_trajectory(cfg: Config, loop: str, T: float, scenario: Scenario, modes
             last = np.searchsorted(offsets, bounds[n + 1], side="left")
             if first >= last:
                 continue
-            mm = modes[ma]
-            zz = mm.propagate(za, float(offsets[first] - a))
-            E = step_maps.get(ma)
-            if E is None:
-                E = step_maps[ma] = scipy.linalg.expm(modes.mats[ma] * hd)
-            for p in range(first, last):
-                vals[s_idx, p] = OUT @ zz
-                pmode[s_idx, p] = ma
-                zz = E @ zz
+            zz = modes[ma].propagate(za, float(offsets[first] - a))
+            vals[s_idx, first:last] = grid_rows(ma)[: last - first] @ zz
+            pmode[s_idx, first:last] = ma
     n_samples = len(run.samples) - 1
     NP = steps * per_step
     S = np.array(run.samples, dtype=float).reshape(-1, N_STATE) @ OUT.T        # (n + 1, 5)

@@ -11,9 +11,16 @@ generators is a linear system ``z' = M z`` in the augmented state
 (``w`` the continuous inner integrator, ``c`` the held outer command, ``u`` the held
 motor force of a digital inner loop, the sinusoidal disturbance's oscillator, and a
 constant for the affine terms), so between events the motion is ``z(t) = e^{Mt} z0``
-— exact, with no step-size error.  Mode switches are located as roots of those exact
-solutions: ``v(t) = 0`` while slipping, ``|u + d| = Fc`` while sticking.  There is no
-smoothing band and no chattering at zero velocity.
+— exact, with no step-size error.  The simulator steps by samples: over each step (an
+inner sample of the digital inner loop, a whole outer sample of the continuous one,
+the held inputs constant over it) the mode's transition map, made once per run, mode
+and step length (:class:`~symdesign.sim.propagation.ModeMaps`), carries the state in
+one matrix–vector product, and the same product proves that no mode switch falls in
+the step; where one may, it is located exactly as a zero of the exact solution
+(``v(t) = 0`` while slipping, ``|u + d| = Fc`` while sticking).  The dense output is
+evaluated afterwards from the same exact pieces (:mod:`symdesign.sim.dense`), so the
+output resolution changes neither the events nor the samples.  There is no smoothing
+band and no chattering at zero velocity.
 
 The controller is any :class:`~symdesign.sim.controller.Controller` (a generated
 module's ``Controller``, a PID baseline, the twin's law), driven every ``T`` with
@@ -46,8 +53,7 @@ import numpy as np
 
 from symdesign.config import Config
 from symdesign.sim.controller import Controller, Gains, check_controller
-from symdesign.sim.dense import ModeSet, Run, dense_trajectory
-from symdesign.sim.ode import simulate_dynamic
+from symdesign.sim.dense import ModeSet, Run, dense_trajectory, disturbance_row
 from symdesign.sim.sampling import (
     C,
     Q,
@@ -56,7 +62,6 @@ from symdesign.sim.sampling import (
     check_bounded,
     check_chatter,
     check_work,
-    disturbance,
     divergence_bound,
     finite,
     mode_matrices,
@@ -112,6 +117,7 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
     scenario = Scenario() if scenario is None else scenario
     check_work(cfg.design.sample_time, cfg.design.inner_ratio, scenario.duration)
     if cfg.plant.friction_law != "coulomb":    # Stribeck, Dahl, LuGre: nonlinear ODE path
+        from symdesign.sim.ode import simulate_dynamic  # scipy.integrate only when needed
         return simulate_dynamic(cfg, controller, scenario, gains=gains)
     return simulate_coulomb(cfg, controller, scenario, gains=gains)
 
@@ -175,12 +181,12 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
     orders = None                    # the order of the zero a mode starts at, per event function
     # A diverging loop is stopped by check_bounded below; numpy's overflow and invalid-value
     # warnings on its last step would only print lines before that one-line error.
+    sample_t, sample_r = smp["t"], smp["r"]
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(n_samples + 1):
             t = k * T
             r = r_of(t)
-            y = float(z[y_index])
-            c = finite(float(controller.outer_step(r, y)), "outer_step", k, T)
+            c = finite(float(controller.outer_step(r, float(z[y_index]))), "outer_step", k, T)
             z[C] = c
             for i in range(steps):
                 t0 = t + i * h
@@ -193,10 +199,8 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
                         events.append((t0, mode, new))
                         mode, orders = new, (1,)
                 if i == 0:
-                    for key, val in (("t", t), ("r", r), ("y", y), ("c", c),
-                                     ("u", float(force @ z) - disturbance(scenario, z)),
-                                     ("q", float(z[Q])), ("v", float(z[V]))):
-                        smp[key].append(val)
+                    sample_t.append(t)
+                    sample_r.append(r)
                     run.samples.append(z.copy())
                     run.sample_modes.append(mode)
                     if k == n_samples:
@@ -210,7 +214,6 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
                         if mode == STICK:
                             end[V] = 0.0
                         z = end
-                        check_bounded(z, bound, k, t0 + h)
                         continue
                 done, segments = 0.0, None
                 while True:
@@ -240,8 +243,17 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
                     mm = maps[mode]
                     if done >= h:
                         break
-                check_bounded(z, bound, k, t0 + h)
+            if k < n_samples and not float(np.abs(z[:U + 1]).max()) <= bound:
+                check_bounded(z, bound, k, t + T)
 
+    # The samples' other columns, from the states the controller saw (after its update).
+    Zs = np.array(run.samples).reshape(-1, z.size)
+    d_row = disturbance_row(scenario, z.size)
+    smp["y"] = Zs[:, y_index].tolist()
+    smp["c"] = Zs[:, C].tolist()
+    smp["u"] = (Zs @ (force - d_row)).tolist()
+    smp["q"] = Zs[:, Q].tolist()
+    smp["v"] = Zs[:, V].tolist()
     info = {"inner": scenario.inner, "disturbance": scenario.disturbance, "dense_step": hd,
             "duration": n_samples * T}
     return dense_trajectory(cfg, loop, T, scenario, maps, run, smp, events, info,

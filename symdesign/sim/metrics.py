@@ -82,9 +82,9 @@ import math
 
 import numpy as np
 
+from symdesign.config.vocabulary import REFERENCE_KINDS as KINDS
 from symdesign.errors import ConfigError, ParameterError
 from symdesign.sim.trajectory import STICK, Trajectory
-from symdesign.symbolic.reference import KINDS
 
 __all__ = [
     "METRIC_KEYS",

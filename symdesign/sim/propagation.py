@@ -142,8 +142,8 @@ class ModeMaps:
             return True, self.phi(0) @ z
         y = self._step @ z
         C = y[self.n:].reshape(self.parts, self.degree + 1, self.nf)
-        lb = C[:, 0] + np.minimum(C[:, 1], 0.0) - np.abs(C[:, 2:]).sum(axis=1)
-        return bool(lb.min() > 0.0), y[: self.n]
+        # c_0 - sum_{k>=1} |c_k| > 0 on every part (first_event has the sharper bound).
+        return bool((2.0 * C[:, 0] - np.abs(C).sum(axis=1)).min() > 0.0), y[: self.n]
 
     def first_event(self, z: np.ndarray, length: float, orders: tuple[int, ...] | None = None
                     ) -> tuple[float | None, np.ndarray, int]:

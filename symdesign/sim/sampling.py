@@ -54,14 +54,14 @@ Q, V, W, C, U, S1, S2, ONE = range(8)
 N_STATE = 8
 #: More friction-mode switches than this per simulated second: the loop chatters.
 MAX_EVENTS_PER_SECOND = 100_000
-#: At most this many outer samples (``duration / T``) per simulation.  One outer sample
-#: of the exact Coulomb simulator costs about 2.3 ms and 14 kB (40 recorded points at the
-#: default resolution); 50000 samples (500 s at ``T = 0.01``) are about two minutes and
+#: At most this many outer samples (``duration / T``) per simulation.  The dense output
+#: of the exact Coulomb simulator keeps 40 points of about 90 bytes each per outer sample
+#: at the default resolution, 14 kB; 50000 samples (500 s at ``T = 0.01``) are about
 #: 700 MB.  The thesis's runs and the report's take at most a few hundred samples.
 MAX_OUTER_SAMPLES = 50_000
 #: At most this many inner steps (outer samples times the inner ratio) per simulation:
-#: an inner step costs at least about 40 us and 350 bytes, so 10**6 of them are under a
-#: minute and 350 MB (at the default inner ratio 20 it is the outer limit again).
+#: an inner step keeps at least 2 dense points, about 350 bytes, so 10**6 of them are
+#: 350 MB (at the default inner ratio 20 it is the outer limit again).
 MAX_INNER_STEPS = 1_000_000
 #: The closed loop has diverged when a state entry (``q``, ``v``, ``w``, ``c``, ``u``)
 #: exceeds this many times the run's natural scale (:func:`divergence_bound`).  A stable
