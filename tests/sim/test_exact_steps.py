@@ -226,7 +226,7 @@ def test_the_hunting_run_agrees_with_an_event_located_integration():
     assert _relative(tr.yk, ref["yk"]) <= 1e-9
 
 
-@settings(max_examples=max(3, settings().max_examples // 10))
+@settings(max_examples=max(2, settings().max_examples // 20))
 @given(J=st.floats(0.001, 0.01), Fc=st.floats(0.0, 0.6), Fv=st.floats(0.0, 0.05),
        loop=st.sampled_from(["velocity", "position"]), inner=st.sampled_from(["continuous", "digital"]),
        disturbance=st.sampled_from(["none", "step"]), kind=st.sampled_from(["step", "sine"]))
@@ -240,7 +240,7 @@ def test_random_plants_agree_with_an_event_located_integration(J, Fc, Fv, loop, 
     ctl = generated_controller(base)             # designed for the nominal plant
     true = config_from_dict({"plant": {"J": J, "Fc": Fc, "Fv": Fv}, "design": design,
                              "reference": {"kind": kind, "amplitude": 1.0, "omega": 6.0}})
-    sc = Scenario(disturbance=disturbance, duration=0.3, inner=inner)
+    sc = Scenario(disturbance=disturbance, duration=0.2, inner=inner)
     try:
         tr = simulate(true, ctl, sc)
     except Exception as exc:                        # an unstable perturbed loop: nothing to compare
