@@ -20,13 +20,14 @@ poles (docs/method.md §4):
     input matrix without the cancellation of ``A^{-1} (e^{AT} - I) B`` at short sample
     times.
 
+``cubicroot(a2, a1, a0)``
+    A real root of ``s**3 + a2 s**2 + a1 s + a0`` (Cardano when one root is real, the
+    trigonometric form when all three are).
+
 The optional last argument ``s`` is a scale: the ZOH closed forms pass ``s = mT`` (the
 exponent of ``e^{mT}``) so that the product ``e^{mT} cosh(T sqrt(Delta))`` is one
 function value, representable whenever the product is, where ``e^{mT}`` alone
 underflows and ``cosh`` alone overflows (docs/numerics.md).
-``cubicroot(a2, a1, a0)``
-    A real root of ``s**3 + a2 s**2 + a1 s + a0`` (Cardano when one root is real, the
-    trigonometric form when all three are).
 
 Each is a SymPy :class:`~sympy.core.function.Function` with a ``rewrite("elementary")``
 that gives a form :func:`sympy.sympify` parses without this module, and a numeric

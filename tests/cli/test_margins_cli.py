@@ -88,7 +88,9 @@ def test_generate_warns_about_an_unstable_compensator(tmp_path, capsys):
 
 def test_generate_says_nothing_for_a_stable_compensator(tmp_path, capsys):
     code, _, err = run(capsys, "generate", f"{EX}/position_settling.toml", "--out", str(tmp_path))
-    assert code == 0 and err == ""
+    # The only line on stderr is the quantization report, which says the loop is stable.
+    assert code == 0 and "warning" not in err and "UNSTABLE" not in err
+    assert err.splitlines() == [line for line in err.splitlines() if line.startswith("quantization ")]
     assert "UNSTABLE" not in (tmp_path / "position_settling.py").read_text()
     entry = json.loads((tmp_path / "MANIFEST.json").read_text())["controllers"]["position_settling"]
     assert "controller_stable" not in entry and "compensator_note" not in entry

@@ -575,11 +575,22 @@ def _assert_close(label: str, got: np.ndarray, ref: np.ndarray) -> None:
 # measure that conditioning (seen: up to 1e-10 per sample, 7e-12 normwise), not the
 # generated code.  Each loop is therefore compared on identical inputs; the chained
 # Python-vs-C run below (same coefficients) checks the composition.
+#
+# The outer law is compared twice: sample by sample at RTOL with the twin's law written
+# with the closed forms' coefficients (the generated code against an independent
+# implementation of the same law), and normwise with the twin's own design.  The
+# position loop's deadbeat coefficients carry the two designs' ~2e-14 disagreement
+# through a Diophantine solve of condition ~1e2 and the IIR law: up to ~3e-12 per
+# sample, measured, so the normwise bound there is DESIGN_RTOL.
+DESIGN_RTOL = 1e-10
 
 
-def _twin(cfg):
+def _twin(cfg, *, own_coefficients: bool = False):
     d = design(cfg)
-    return twin_law(cfg, numeric_design(cfg.with_gains(Pv=d.Pv, Pp=d.Pp)))
+    numeric = numeric_design(cfg.with_gains(Pv=d.Pv, Pp=d.Pp))
+    if own_coefficients and numeric["N1"] is not None:
+        numeric = {**numeric, "N1": list(d.N1), "N2": list(d.N2), "Dc": list(d.Dc)}
+    return twin_law(cfg, numeric)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -593,13 +604,16 @@ def test_controllers_match_the_twin_law_sample_by_sample(name, variant_dir, buil
 
     twin = _twin(cfg)
     ref = _drive(twin, inp, watch_w=lambda: twin.w)
+    same = _twin(cfg, own_coefficients=True)
+    ref_c = _drive(same, inp)["c"]
     impls = {"python": _import_controller(folder / f"{name}.py").Controller()}
     if GCC is not None:
         impls["C"] = _c_controller(case, variant_dir, build_dir)
     c_in = ref["c"].tolist()       # every inner loop gets the same command sequence
     for lang, ctrl in impls.items():
         got = _drive(ctrl, inp, c_inner=c_in)
-        _assert_close(f"{name} [{lang}] outer loop c", got["c"], ref["c"])
+        _assert_close(f"{name} [{lang}] outer loop c", got["c"], ref_c)
+        assert np.linalg.norm(got["c"] - ref["c"]) <= DESIGN_RTOL * np.linalg.norm(ref["c"]), name
         _assert_close(f"{name} [{lang}] inner loop u", got["u"], ref["u"])
         # reset() returns to the initial behaviour: the same inputs give the same outputs.
         ctrl.reset()

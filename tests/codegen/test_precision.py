@@ -260,9 +260,13 @@ def test_the_cli_reports_and_warns_in_one_line_each(tmp_path, capsys):
                    "--out", str(tmp_path), "--name", "fast"])
     cap = capsys.readouterr()
     assert status == 0 and cap.out.splitlines() == [str(tmp_path / f) for f in ("fast.c", "fast.h", "fast.py")]
+    # One line each: the compensator's own stability (this fast deadbeat law's 1/Dc is
+    # unstable), the quantization report, and its warning.
     lines = cap.err.splitlines()
-    assert lines[0].startswith("quantization fast: float, direct: 5 closed-loop poles moved by at most ")
-    assert len(lines) == 2 and lines[1].startswith("warning: fast: float, direct") and "more than 0.01" in lines[1]
+    assert len(lines) == 3
+    assert lines[0].startswith("symdesign: warning: the compensator 1/Dc(q) is UNSTABLE")
+    assert lines[1].startswith("quantization fast: float, direct: 5 closed-loop poles moved by at most ")
+    assert lines[2].startswith("warning: fast: float, direct") and "more than 0.01" in lines[2]
 
 
 def test_variant_python_passes_ruff(variants):

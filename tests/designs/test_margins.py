@@ -381,5 +381,9 @@ def test_batch_margins_equal_single_designs(name):
                 if v is None:
                     assert np.isnan(got), (loop, key)
                 else:
-                    assert got == pytest.approx(v, rel=1e-8), (loop, key)
+                    # The modulus margin's frequency is the argument of a flat minimum:
+                    # it moves with the square root of a change in the coefficients
+                    # (batch and single designs round differently, ~1e-16).
+                    rel = 1e-6 if key == "modulus_margin_frequency" else 1e-8
+                    assert got == pytest.approx(v, rel=rel), (loop, key)
         assert bool(b["controller_stable"][i]) is controller_stable(d)

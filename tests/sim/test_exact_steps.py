@@ -226,8 +226,26 @@ def test_the_hunting_run_agrees_with_an_event_located_integration():
     assert _relative(tr.yk, ref["yk"]) <= 1e-9
 
 
+def test_no_coulomb_friction_is_the_limit_of_vanishing_friction():
+    # At Fc = 0 sticking and slipping meet at F = 0; the run must be the limit Fc -> 0.
+    # (The independent integration below cannot start there: at rest with F = 0 its
+    # stick and slip events fire at the same instant, over and over.)
+    design = {"loop": "velocity", "Pv": 50.975, "sample_time": 0.01, "settling_time": 0.01}
+    ref = {"kind": "step", "amplitude": 1.0}
+    ctl = generated_controller(config_from_dict({"plant": {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176},
+                                                 "design": design, "reference": ref}))
+    runs = {}
+    for Fc in (0.0, 1e-9):
+        true = config_from_dict({"plant": {"J": 0.001, "Fc": Fc, "Fv": 0.0}, "design": design,
+                                 "reference": ref})
+        runs[Fc] = simulate(true, ctl, Scenario(duration=0.2, inner="continuous"))
+    assert runs[0.0].events == []
+    assert _relative(runs[0.0].yk, runs[1e-9].yk) <= 1e-7
+    assert float(np.max(np.abs(runs[0.0].yk))) > 0.5          # it moved
+
+
 @settings(max_examples=max(2, settings().max_examples // 20))
-@given(J=st.floats(0.001, 0.01), Fc=st.floats(0.0, 0.6), Fv=st.floats(0.0, 0.05),
+@given(J=st.floats(0.001, 0.01), Fc=st.floats(1e-3, 0.6), Fv=st.floats(0.0, 0.05),
        loop=st.sampled_from(["velocity", "position"]), inner=st.sampled_from(["continuous", "digital"]),
        disturbance=st.sampled_from(["none", "step"]), kind=st.sampled_from(["step", "sine"]))
 def test_random_plants_agree_with_an_event_located_integration(J, Fc, Fv, loop, inner, disturbance,
