@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 025f7d64863564be404d2e034b111c53c5aa5ec8aaf5a73baf6178331f5b929f.
+ * Derivation hash: b00030df2a813889; spec hash: 308cdbf8da8cc6c8f0cb9da41f6b4612768273195982654b0ba157d69ccd3801.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e4af9d93f790b851; spec hash: 025f7d64863564be404d2e034b111c53c5aa5ec8aaf5a73baf6178331f5b929f.
+Derivation hash: b00030df2a813889; spec hash: 308cdbf8da8cc6c8f0cb9da41f6b4612768273195982654b0ba157d69ccd3801.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 480ebc986daea727753427745a683f5df5b987f1ba90e274cfbbaf24113a941d.
+ * Derivation hash: b00030df2a813889; spec hash: 40357e5b9eef73781e213c0655644fec710895e5cb0012f0c79e69dd3400f593.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

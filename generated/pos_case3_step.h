@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: a4ed30414d06b51bb5c0b78690f59d1ab202c7aab43cc0692bdde34469860566.
+ * Derivation hash: b00030df2a813889; spec hash: 00c2c42768f0a6bfe81795f1f9a3cb22a62a762d7b2d10c228169bf7397ef75e.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

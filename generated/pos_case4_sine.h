@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: a3b5c8f4fd49437f8fc873f0d087c8b829ebc6342b93e4d5bb58db93e0df390f.
+ * Derivation hash: b00030df2a813889; spec hash: 64b5b5e1aac03c0d0e64c71cdf064f629d4592e90ca343653a6299352014e14e.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

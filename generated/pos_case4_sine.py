@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: e4af9d93f790b851; spec hash: a3b5c8f4fd49437f8fc873f0d087c8b829ebc6342b93e4d5bb58db93e0df390f.
+Derivation hash: b00030df2a813889; spec hash: 64b5b5e1aac03c0d0e64c71cdf064f629d4592e90ca343653a6299352014e14e.
 
 Design parameters::
 

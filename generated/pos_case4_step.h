@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: c11a3ebedbb5140e19a0915f2b5b23689fc22b1c9f02476f886da1fce08b34a2.
+ * Derivation hash: b00030df2a813889; spec hash: 61774286564024b2eae51a90f554a01957bd8d7d25f073449176cb93c89d3895.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: e86392743dec09353f4b92c00b8cc0ca2a4881e2fe9b99b72e0bf2f17f4cb91e.
+ * Derivation hash: b00030df2a813889; spec hash: 89ae730ba6a530b14674442aae75a657beed62d05c4ec6858c18d01e959bcbce.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

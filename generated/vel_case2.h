@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 445241fd47a9895843ca10046c62c0489341a30db8c0699431466efe0d4394b2.
+ * Derivation hash: b00030df2a813889; spec hash: e0a945f9006c885e783c851830fb9968ab26b1002deca817730167efec8f9fb0.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

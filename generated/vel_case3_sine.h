@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 44f7344292d8340992ca83c1f9cf54eee5ee1becbad6c86733a04a2241b00b9a.
+ * Derivation hash: b00030df2a813889; spec hash: 766cb71e36d7dc42830cb96f8e74f255abe98a5f380cf992f75bbaffd83ce26b.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 4866959cf3ae975c328cab5ef581d1b7139a77f941abfc338d1cde7569ec20ef.
+ * Derivation hash: b00030df2a813889; spec hash: 38ba59ad5f44cc27a6012289ca6062fcc3631cdbec239b2eb71b546c70a566b1.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

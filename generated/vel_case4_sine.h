@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 20527ae592d093153792d88e6b50d6796fdebad5bf2428f7470edd6c798dd19b.
+ * Derivation hash: b00030df2a813889; spec hash: f40c6e23e269e117532556523f7a46e223c90e6a41b1f6ab32539c6867446999.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

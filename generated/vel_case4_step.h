@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: e4af9d93f790b851; spec hash: 9c662726070c73565018432e9987fb273adb39a73c29a8b320c59c93141265a6.
+ * Derivation hash: b00030df2a813889; spec hash: 2d794badf1aca46103be847950ec145a576980c22fc6acf6b8f8c44e004333a0.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
