@@ -16,7 +16,7 @@ import hashlib
 import json
 import math
 import re
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -31,8 +31,8 @@ from symdesign.sim.scenario import SimulationError
 #: Version of the table and its sidecar metadata.
 TABLE_FORMAT = 1
 
-__all__ = ["TABLE_FORMAT", "VARY_NAMES", "MAX_SAMPLES", "SweepError", "Vary", "parse_vary", "SweepSpec",
-           "columns", "draw"]
+__all__ = ["TABLE_FORMAT", "VARY_NAMES", "MAX_SAMPLES", "DISTRIBUTIONS", "SweepError", "Vary", "parse_vary",
+           "vary_from", "SweepSpec", "columns", "draw"]
 
 #: The parameters a sweep perturbs: the true plant's.
 VARY_NAMES = ("J", "Fc", "Fv")
@@ -47,17 +47,34 @@ class SweepError(SymdesignError):
 
 # ------------------------------------------------------------------------------- ranges
 
+#: How a perturbed parameter is drawn from its range: uniformly, or (``--vary-from`` only)
+#: normally with the range as its 95 % interval, truncated to the physical values.
+DISTRIBUTIONS = ("uniform", "normal")
+#: The standard normal's 97.5 % quantile: a 95 % interval is mean ± Z95 sd.
+Z95 = 1.959963984540054
+
+
 @dataclass(frozen=True)
 class Vary:
-    """One perturbed parameter: ``name`` uniform in ``[lo, hi]`` (``text``: as given)."""
+    """One perturbed parameter: ``name`` in ``[lo, hi]`` (``text``: as given).
+
+    ``distribution`` is ``"uniform"`` over the range, or ``"normal"``: mean at the
+    range's centre, the range its 95 % interval (``sd = (hi - lo) / (2 Z95)``), truncated
+    to ``J > 0``, ``Fc, Fv >= 0``.
+    """
 
     name: str
     lo: float
     hi: float
     text: str = ""
+    distribution: str = "uniform"
 
     def plain(self) -> dict[str, Any]:
-        return {"name": self.name, "lo": self.lo, "hi": self.hi}
+        out = {"name": self.name, "lo": self.lo, "hi": self.hi}
+        if self.distribution != "uniform":
+            # Only when not uniform, so the tables and hashes of uniform sweeps are unchanged.
+            out["distribution"] = self.distribution
+        return out
 
 
 # Matched with fullmatch ("$" alone would also match before a trailing newline).
@@ -121,7 +138,10 @@ def parse_vary(text: str, cfg: Config) -> Vary:
 
 def vary_from(path: str, cfg: Config) -> tuple[Vary, ...]:
     """The ranges of an identification's JSON (``symdesign identify --json``): each of
-    :data:`VARY_NAMES` in its ``ci95`` interval, drawn uniformly like ``--vary LO:HI``.
+    :data:`VARY_NAMES` in its ``ci95`` interval, drawn uniformly like ``--vary LO:HI``
+    unless the JSON says more: an optional ``"distribution"``, one of
+    :data:`DISTRIBUTIONS` for every parameter or an object naming one per parameter
+    (``{"Fc": "normal"}``; the others stay uniform).
 
     Raises
     ------
@@ -144,6 +164,16 @@ def vary_from(path: str, cfg: Config) -> tuple[Vary, ...]:
     if not isinstance(ci, dict) or not any(n in ci for n in VARY_NAMES):
         raise ConfigError(f"--vary-from {path!r} has no \"ci95\" with intervals of "
                           + ", ".join(VARY_NAMES) + " (as 'symdesign identify --json' prints)")
+    dist = data.get("distribution", "uniform")
+    if isinstance(dist, str):
+        dist = dict.fromkeys(VARY_NAMES, dist)
+    if not isinstance(dist, dict):
+        raise ConfigError(f"--vary-from {path!r}: \"distribution\" = {dist!r} must be one of "
+                          + ", ".join(DISTRIBUTIONS) + " or an object naming one per parameter")
+    for name, kind in dist.items():
+        if name not in VARY_NAMES or kind not in DISTRIBUTIONS:
+            raise ConfigError(f"--vary-from {path!r}: distribution {name!r}: {kind!r} is not valid; give "
+                              + ", ".join(VARY_NAMES) + " each one of " + ", ".join(DISTRIBUTIONS))
     out = []
     for name in VARY_NAMES:
         if name not in ci:
@@ -152,7 +182,8 @@ def vary_from(path: str, cfg: Config) -> tuple[Vary, ...]:
         if (not isinstance(iv, list) or len(iv) != 2
                 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in iv)):
             raise ParameterError(f"--vary-from {path!r}: ci95.{name} = {iv!r} must be [lo, hi]")
-        out.append(parse_vary(f"{name}={float(iv[0])!r}:{float(iv[1])!r}", cfg))
+        vary = parse_vary(f"{name}={float(iv[0])!r}:{float(iv[1])!r}", cfg)
+        out.append(replace(vary, distribution=dist.get(name, "uniform")))
     return tuple(out)
 
 
@@ -227,8 +258,20 @@ def columns(spec: SweepSpec) -> tuple[str, ...]:
 
 
 def draw(spec: SweepSpec) -> np.ndarray:
-    """The ``(samples, len(vary))`` parameter values, uniform in each range."""
+    """The ``(samples, len(vary))`` parameter values, each column by its
+    :attr:`Vary.distribution` (uniform in the range, or the truncated normal), from
+    one uniform draw so that a column's values do not depend on the others' kinds."""
     u = np.random.default_rng(spec.seed).random((spec.samples, len(spec.vary)))
     lo = np.array([v.lo for v in spec.vary])
     hi = np.array([v.hi for v in spec.vary])
-    return lo + (hi - lo) * u
+    out = lo + (hi - lo) * u
+    for j, v in enumerate(spec.vary):
+        if v.distribution == "normal" and v.hi > v.lo:
+            from scipy.special import ndtr, ndtri
+            mean, sd = 0.5 * (v.lo + v.hi), (v.hi - v.lo) / (2 * Z95)
+            # Inverse-CDF sampling of the normal truncated to the physical values
+            # (J > 0, friction >= 0): u is mapped into [Phi(a), 1).
+            floor = ndtr((0.0 - mean) / sd)
+            x = mean + sd * ndtri(floor + (1.0 - floor) * u[:, j])
+            out[:, j] = np.maximum(x, np.nextafter(0.0, 1.0)) if v.name == "J" else np.maximum(x, 0.0)
+    return out

@@ -230,3 +230,35 @@ def test_sweep_vary_from_draws_inside_the_identified_intervals(tmp_path, capsys)
     res = subprocess.run([sys.executable, "-m", "symdesign", "sweep", VEL, "--vary-from", str(ident),
                           "--samples", "2"], capture_output=True, text=True)
     assert res.returncode == 2 and "ci95" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_vary_from_draws_a_truncated_normal_where_the_json_says_so(tmp_path):
+    from scipy import stats
+
+    from symdesign.sweep.spec import SweepSpec, draw, vary_from
+    ident = tmp_path / "ident.json"
+    base = {"model": "coulomb", "ci95": {"J": [0.0022, 0.0024], "Fc": [0.0, 0.4]}}
+    ident.write_text(json.dumps(base))
+    cfg = load_config(VEL)
+    uniform = draw(SweepSpec(cfg, vary_from(str(ident), cfg), samples=4000, seed=3))
+    ident.write_text(json.dumps({**base, "distribution": {"Fc": "normal"}}))
+    vary = vary_from(str(ident), cfg)
+    assert [v.distribution for v in vary] == ["uniform", "normal"]
+    assert "distribution" not in vary[0].plain() and vary[1].plain()["distribution"] == "normal"
+    vals = draw(SweepSpec(cfg, vary, samples=4000, seed=3))
+    np.testing.assert_array_equal(vals[:, 0], uniform[:, 0])      # J untouched by Fc's kind
+    fc = vals[:, 1]
+    assert np.all(fc >= 0.0)                                       # truncated at Fc = 0
+    # The normal with [0, 0.4] as its 95 % interval, truncated to Fc >= 0.
+    mean, sd = 0.2, 0.4 / (2 * 1.959963984540054)
+    law = stats.truncnorm((0.0 - mean) / sd, np.inf, loc=mean, scale=sd)
+    assert stats.kstest(fc, law.cdf).pvalue > 1e-3
+    assert stats.kstest(uniform[:, 1], law.cdf).pvalue < 1e-6     # the test tells them apart
+    ident.write_text(json.dumps({**base, "distribution": "normal"}))
+    assert [v.distribution for v in vary_from(str(ident), cfg)] == ["normal", "normal"]
+    for bad in ({"Fc": "cauchy"}, {"lam": "normal"}, 3):
+        ident.write_text(json.dumps({**base, "distribution": bad}))
+        res = subprocess.run([sys.executable, "-m", "symdesign", "sweep", VEL, "--vary-from", str(ident),
+                              "--samples", "2"], capture_output=True, text=True)
+        assert res.returncode == 2 and "distribution" in res.stderr, res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1
