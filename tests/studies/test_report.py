@@ -90,9 +90,10 @@ def test_html_is_self_contained_with_real_figures(report_dir, report_json):
     img = imread(report_dir / "figures" / "velocity-sine-none.png")
     colours = np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)
     assert len(colours) > 50
-    # Tables: the claims, the designs of both loops, one per root locus, one per scenario, and
-    # the cases' key.
-    assert page.tables == 1 + 1 + 2 + len(loci) + 12
+    # Tables: the claims, the designs of both loops, one per root locus, the robustness
+    # margins of the four example designs, one per scenario, and the cases' key.
+    assert len(report_json["margins"]) == 4
+    assert page.tables == 1 + 1 + 2 + len(loci) + 1 + 12
 
 
 def test_claims_state_a_verdict_with_the_measured_figure(report_json):
