@@ -24,7 +24,8 @@ from symdesign.studies.chapter3 import base_config
 
 __all__ = ["EXAMPLE_DESIGNS", "example_config", "margin_rows"]
 
-#: name -> (loop of the base configuration, overrides): the thesis's four example designs.
+#: The thesis's four example designs: each name maps to the loop of its base configuration
+#: and the ``--set`` assignments that make it.
 EXAMPLE_DESIGNS: dict[str, tuple[str, tuple[str, ...]]] = {
     "velocity_settling": ("velocity", ()),
     "velocity_itae": ("velocity", ("design.method=itae",)),
