@@ -99,13 +99,9 @@ def _reference(b0, den, T, dps=60, num=None):
 
 def _dd_reference(nodes) -> float:
     import mpmath
-    n = len(nodes)
-    M = mpmath.zeros(n, n)
-    for i in range(n):
-        M[i, i] = nodes[i]
-        if i + 1 < n:
-            M[i, i + 1] = 1
-    return float(mpmath.re(mpmath.expm(M)[0, n - 1]))
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "symbolic"))
+    from zoh_reference import divided_difference_reference
+    return float(mpmath.re(divided_difference_reference(nodes)))
 
 
 def _accuracy() -> None:

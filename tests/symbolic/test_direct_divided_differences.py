@@ -13,6 +13,7 @@ from __future__ import annotations
 import mpmath
 import numpy as np
 import pytest
+from zoh_reference import divided_difference_reference
 
 from symdesign.symbolic import numeric
 from symdesign.symbolic.numeric import NUMERIC, divided_difference
@@ -66,13 +67,7 @@ def test_direct_formulas_equal_the_recursion():
 
 
 def _mp_dd(nodes, s) -> float:
-    n = len(nodes)
-    M = mpmath.zeros(n, n)
-    for i in range(n):
-        M[i, i] = nodes[i]
-        if i + 1 < n:
-            M[i, i + 1] = 1
-    return float(mpmath.re(mpmath.expm(M)[0, n - 1] * mpmath.exp(s)))
+    return float(mpmath.re(divided_difference_reference(nodes, s)))
 
 
 def test_direct_formulas_against_mpmath():

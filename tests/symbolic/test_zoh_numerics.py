@@ -21,7 +21,7 @@ import pytest
 import scipy.signal
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from zoh_reference import expm_reference, normwise, poles_reference
+from zoh_reference import divided_difference_reference, expm_reference, normwise, poles_reference
 
 import symdesign
 from symdesign.errors import ParameterError
@@ -51,15 +51,8 @@ def test_double_root_of_the_quadratic_factor(poles, T):
     assert normwise(Np, Np_s) <= 1e-13 and normwise(Dp, Dp_s) <= 1e-13
 
 
-def _dd_reference(nodes) -> float:
-    """Divided difference of exp at ``nodes`` (mpmath numbers): Opitz's formula."""
-    n = len(nodes)
-    M = mpmath.zeros(n, n)
-    for i in range(n):
-        M[i, i] = nodes[i]
-        if i + 1 < n:
-            M[i, i + 1] = 1
-    return float(mpmath.re(mpmath.expm(M)[0, n - 1]))
+def _dd(nodes) -> float:
+    return float(mpmath.re(divided_difference_reference(nodes)))
 
 
 def _pair(w):
@@ -73,7 +66,7 @@ def test_expdd4_at_w_zero_is_the_limit():
     # substituting sqrt(w) = 1 was off by 3.9e-4).
     xa, xb = 50.0, 49.5                 # the (-50, -50, -1) loop at T = 1 has such nodes
     with mpmath.workdps(60):
-        exact = _dd_reference([mpmath.mpf(xa), mpmath.mpf(xb), mpmath.mpf(0), mpmath.mpf(0)])
+        exact = _dd([mpmath.mpf(xa), mpmath.mpf(xb), mpmath.mpf(0), mpmath.mpf(0)])
     for w in (0.0, 1e-30, -1e-30):
         got = float(NUMERIC["expdd4"](xa, xb, w))
         assert got == pytest.approx(exact, rel=1e-14)
@@ -95,8 +88,8 @@ def test_divided_differences_near_double_roots(xa, gap, w, double, dw):
         xa = xa if double == "plus" else -xa
     with mpmath.workdps(50):
         y, my = _pair(w)
-        exact4 = _dd_reference([mpmath.mpf(xa), mpmath.mpf(xb), y, my])
-        exact3 = _dd_reference([mpmath.mpf(xa), y, my])
+        exact4 = _dd([mpmath.mpf(xa), mpmath.mpf(xb), y, my])
+        exact3 = _dd([mpmath.mpf(xa), y, my])
     tol = 1e-14 * (1.0 + max(abs(xa), abs(xb)))
     assert float(NUMERIC["expdd4"](xa, xb, w)) == pytest.approx(exact4, rel=tol, abs=1e-300)
     assert float(NUMERIC["expdd3"](xa, w)) == pytest.approx(exact3, rel=tol, abs=1e-300)

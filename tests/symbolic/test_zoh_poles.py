@@ -28,7 +28,7 @@ import scipy.signal
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from zoh_reference import expm_reference, normwise, poles_reference, random_system
+from zoh_reference import divided_difference_reference, expm_reference, normwise, poles_reference, random_system
 
 import symdesign
 from symdesign.errors import ParameterError
@@ -146,12 +146,7 @@ def test_divided_differences_at_seven_nodes_confluent_and_complex():
     for shift in (0.0, 1j, -40.0):
         xs = [x + shift if i == 6 else x for i, x in enumerate(nodes)]
         with mpmath.workdps(50):
-            M = mpmath.zeros(7, 7)
-            for i, x in enumerate(xs):
-                M[i, i] = mpmath.mpc(x)
-                if i < 6:
-                    M[i, i + 1] = 1
-            exact = complex(mpmath.expm(M)[0, 6])
+            exact = complex(divided_difference_reference([mpmath.mpc(x) for x in xs]))
         got = complex(divided_difference(xs))
         assert abs(got - exact) <= 1e-14 * abs(exact)
 

@@ -6,7 +6,8 @@ poles of the *float* coefficients at high precision (``mpmath.polyroots``) and f
 ``Dp = prod(1 - q e^{p T})`` and ``Np`` from the exact step response by residues
 (distinct poles, any spread).  Both return ``Np, Dp`` ascending in ``q``; with ``num``
 (descending coefficients of a numerator ``N(s)``, ``deg N < n``) they discretize
-``N(s) / den(s)`` instead of ``b0 / den(s)``.
+``N(s) / den(s)`` instead of ``b0 / den(s)``.  ``divided_difference_reference`` is the
+divided difference of ``exp`` at any nodes, confluent or complex (Opitz's formula).
 """
 
 from __future__ import annotations
@@ -76,6 +77,21 @@ def poles_reference(b0, den, T, dps: int = 60, num=None) -> tuple[list[float], l
         ys = [y(k * T) for k in range(n + 1)]
         Np = [mpmath.fsum(c[j] * ys[k - j] for j in range(k + 1)) for k in range(n + 1)]
         return [float(mpmath.re(x)) for x in Np], [float(mpmath.re(x)) for x in Dp]
+
+
+def divided_difference_reference(nodes, scale=0):
+    """``exp(scale) exp[nodes]`` by Opitz's formula: the top right entry of ``expm`` of the
+    bidiagonal matrix with the nodes on its diagonal (mpmath numbers; complex kept).
+
+    Call it inside ``mpmath.workdps``; the caller takes the real part or not.
+    """
+    n = len(nodes)
+    M = mpmath.zeros(n, n)
+    for i in range(n):
+        M[i, i] = nodes[i]
+        if i + 1 < n:
+            M[i, i + 1] = 1
+    return mpmath.expm(M)[0, n - 1] * mpmath.exp(scale)
 
 
 def normwise(a, b) -> float:
