@@ -219,10 +219,17 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
     N1 = Q1 = N2 = Dc = None
     cond: dict[str, float] = {}
     if dsg.controller == "deadbeat":
-        res = der.evaluate_resultants(Np, Dp, Dr)
+        try:
+            res = der.evaluate_resultants(Np, Dp, Dr)
+            outer = der.evaluate_outer(Np, Dp, Dr)
+        except (OverflowError, ZeroDivisionError) as exc:
+            # Finite but huge Np, Dp (a very fast loop against a long sample time) overflow
+            # the Python-float powers of the resultants and the deadbeat closed forms.
+            raise ParameterError(f"the parameters give a non-finite deadbeat design ({exc.__class__.__name__} "
+                                 f"evaluating its closed forms at {_extremes(numbers)}); give values "
+                                 "within a few orders of magnitude of the loop's time constants") from None
         cond["tracking"] = _check_pair(Np, Dr, res["tracking"], "Np N1 + Dr Q1 = 1", dsg.tracking_degrees)
         cond["feedback"] = _check_pair(Np, Dp, res["feedback"], "Np N2 + Dp Dc = 1", dsg.feedback_degrees)
-        outer = der.evaluate_outer(Np, Dp, Dr)
         N1, Q1, N2, Dc = (_floats(outer[k]) for k in ("N1", "Q1", "N2", "Dc"))
     zeta = None if out["zeta"] is None else float(out["zeta"])
     wn = float(out["wn"])

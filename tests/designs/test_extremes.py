@@ -30,6 +30,18 @@ def test_extreme_values_are_one_line_errors(capsys, config, override):
     assert err.count("\n") == 1 and err.startswith("symdesign: error: ") and "Traceback" not in err
 
 
+def test_a_huge_deadbeat_design_is_a_one_line_error(capsys):
+    # Finite Np, Dp too large for the Python-float powers of the resultants and deadbeat
+    # closed forms (a very fast position loop, a very long settling time).
+    overrides = ["plant.J=1e-6", "plant.Fc=0", "plant.Fv=0", "design.Pv=50", "design.Pp=1e6",
+                 "design.settling_time=1000", "design.settling_rule=exact"]
+    code = main(["design", POS] + [a for o in overrides for a in ("--set", o)])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "", (code, out, err)
+    assert err.startswith("symdesign: error: the parameters give a non-finite deadbeat design")
+    assert err.count("\n") == 1
+
+
 def test_a_very_slow_pole_settles_when_it_should():
     # Pv = 1e-9 leaves a pole at -1.09e-9 rad/s: the scaled ZOH forms keep the step
     # response finite, so it settles (2 %) at ln(50) / 1.09e-9 s instead of overflowing.
