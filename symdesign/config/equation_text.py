@@ -15,6 +15,13 @@ is refused with a message naming it.  The symbolic side parses the same text wit
 only after these checks, with a namespace that holds exactly these names, so no text of
 a configuration is ever run as Python.
 
+:func:`compile_side` turns a checked side into a plain function of numbers (the numeric
+twin's linearization takes it): it walks the same checked tree once and builds one
+closure per node -- arithmetic on whatever numbers it is given (floats, or complex
+numbers for a complex-step derivative), the functions from a mapping the caller passes
+(:data:`REAL_FUNCTIONS` by default), ``diff`` and ``friction`` by callbacks.  Nothing
+is handed to ``eval`` or ``compile``.
+
 Examples
 --------
 >>> lhs, rhs = split_equation("J*diff(q, t, 2) = u - Fv*v - friction(v)", "plant.equations[0]")
@@ -22,6 +29,10 @@ Examples
 ('Fv', 'u', 'v')
 >>> read_side(lhs, "plant.equations[0]").derivatives
 (('q', 2),)
+>>> force = compile_side(rhs, "plant.equations[0]")
+>>> force(SideValues({"u": 2.0, "Fv": 0.5, "v": 2.0}, diff=lambda x, n: 0.0,
+...                  friction=lambda v: 0.25))
+0.75
 >>> read_side("q.real", "plant.outputs[0]")
 Traceback (most recent call last):
 ...
@@ -31,11 +42,15 @@ symdesign.errors.ConfigError: plant.outputs[0] = 'q.real': attribute access '.re
 from __future__ import annotations
 
 import ast
-from dataclasses import dataclass
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 from symdesign.errors import ConfigError
 
-__all__ = ["FUNCTIONS", "RESERVED", "MAX_EQUATION_CHARS", "SideNames", "split_equation", "read_side"]
+__all__ = ["FUNCTIONS", "RESERVED", "MAX_EQUATION_CHARS", "SideNames", "split_equation", "read_side",
+           "REAL_FUNCTIONS", "SideValues", "compile_side"]
 
 #: The elementary functions an equation may call (SymPy's names).
 FUNCTIONS = ("sin", "cos", "tan", "sinh", "cosh", "tanh", "atan", "exp", "log", "sqrt", "Abs", "sign")
@@ -187,3 +202,108 @@ class _Reader:
             order = n.value
         self.derivatives.add((args[0].id, order))
         self.names.add(args[0].id)
+
+
+# --------------------------------------------------------------------------- numeric evaluation
+def _sign(x: float) -> float:
+    """``sign(x)``: -1, 0 or 1 (SymPy's ``sign`` of a real number)."""
+    return float((x > 0) - (x < 0))
+
+
+#: The grammar's functions on real floats (:mod:`math`), by their names in :data:`FUNCTIONS`.
+REAL_FUNCTIONS: dict[str, Callable[[Any], Any]] = {
+    "sin": math.sin, "cos": math.cos, "tan": math.tan, "sinh": math.sinh, "cosh": math.cosh,
+    "tanh": math.tanh, "atan": math.atan, "exp": math.exp, "log": math.log, "sqrt": math.sqrt,
+    "Abs": abs, "sign": _sign,
+}
+
+
+@dataclass(frozen=True)
+class SideValues:
+    """What a compiled side is evaluated at.
+
+    ``values`` maps each free name (states, input, parameters) to a number; ``diff(x, n)``
+    returns the value of ``diff(x, t, n)``; ``friction(v)`` the friction force at the
+    state ``v``; ``functions`` the grammar's functions by name (:data:`REAL_FUNCTIONS`
+    unless given, e.g. complex versions for a complex-step derivative).
+    """
+
+    values: Mapping[str, Any]
+    diff: Callable[[str, int], Any]
+    friction: Callable[[str], Any]
+    functions: Mapping[str, Callable[[Any], Any]] = field(default_factory=lambda: REAL_FUNCTIONS)
+
+
+def compile_side(text: str, where: str) -> Callable[[SideValues], Any]:
+    """One side of an equation as a function of :class:`SideValues`, checked first.
+
+    The text is read and checked by :func:`read_side` (the grammar); the checked tree
+    is then compiled node by node into closures, so no text is ever run as Python.  A
+    name missing from ``values`` is a :class:`ConfigError` naming it.
+
+    Raises
+    ------
+    ConfigError
+        The text is outside the grammar (as :func:`read_side`).
+
+    Examples
+    --------
+    >>> f = compile_side("k*(q - q_l) + c*diff(q, t)", "plant.equations[2]")
+    >>> f(SideValues({"k": 2.0, "q": 1.0, "q_l": 0.25, "c": 0.5}, diff=lambda x, n: 4.0,
+    ...              friction=lambda v: 0.0))
+    3.5
+    >>> compile_side("__import__('os')", "plant.equations[0]")
+    Traceback (most recent call last):
+    ...
+    symdesign.errors.ConfigError: plant.equations[0] = ...: the function '__import__' is not allowed; ...
+    """
+    read_side(text, where)                        # the grammar: never compile unchecked text
+    body = ast.parse(text, mode="eval").body
+    try:
+        return _compile(body, text, where)
+    except RecursionError:                        # pragma: no cover (read_side refuses first)
+        raise ConfigError(f"{where} = {text!r} is nested too deeply; write a plain arithmetic "
+                          "expression") from None
+
+
+_ARITHMETIC: dict[type, Callable[[Any, Any], Any]] = {
+    ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b,
+}
+
+
+def _compile(node: ast.AST, text: str, where: str) -> Callable[[SideValues], Any]:
+    """The closure of one checked node (:class:`_Reader` has accepted the whole tree)."""
+    if isinstance(node, ast.Constant):
+        value = node.value
+        return lambda env: value
+    if isinstance(node, ast.Name):
+        name = node.id
+
+        def lookup(env: SideValues) -> Any:
+            try:
+                return env.values[name]
+            except KeyError:
+                raise ConfigError(f"{where} = {text!r}: the name {name!r} has no value; give it "
+                                  "as a state, the input or a parameter") from None
+        return lookup
+    if isinstance(node, ast.UnaryOp):
+        operand = _compile(node.operand, text, where)
+        if isinstance(node.op, ast.USub):
+            return lambda env: -operand(env)
+        return operand
+    if isinstance(node, ast.BinOp):
+        left, right = _compile(node.left, text, where), _compile(node.right, text, where)
+        op = _ARITHMETIC[type(node.op)]
+        return lambda env: op(left(env), right(env))
+    assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+    name = node.func.id
+    if name == "diff":
+        x = node.args[0].id                                        # type: ignore[attr-defined]
+        order = node.args[2].value if len(node.args) == 3 else 1   # type: ignore[attr-defined]
+        return lambda env: env.diff(x, order)
+    if name == "friction":
+        v = node.args[0].id                                        # type: ignore[attr-defined]
+        return lambda env: env.friction(v)
+    arg = _compile(node.args[0], text, where)
+    return lambda env: env.functions[name](arg(env))
