@@ -671,11 +671,15 @@ def numeric_design(cfg: Config) -> dict:
         ``T``
             The sample time.
 
+        A described plant (``plant.structure`` not ``rigid``) is designed by
+        :func:`symdesign.twin.described.described_design`: the same keys, ``K`` over
+        the feedback states, and ``states``, those states in ``K``'s order.
+
     Raises
     ------
     ConfigError
-        ``Pv`` (or ``Pp`` for the position loop) is not set, or the plant is not the
-        rigid axis (docs/plants.md).
+        ``Pv`` (or ``Pp`` for the position loop) is not set, or a described plant's
+        loop cannot be designed (:func:`symdesign.twin.described.described_design`).
     NotCoprimeError
         ``Np`` shares a root with ``Dr`` or ``Dp``.
     DegreeError
@@ -702,8 +706,8 @@ def numeric_design(cfg: Config) -> dict:
     """
     d, p = cfg.design, cfg.plant
     if not p.is_rigid:
-        from symdesign.config.plant_description import loop_design_unavailable
-        raise ConfigError(loop_design_unavailable(p.structure, "the numeric twin"))
+        from symdesign.twin.described import described_design
+        return described_design(cfg)
     if d.Pv is None or (d.loop == "position" and d.Pp is None):
         missing = "Pv" if d.Pv is None else "Pp"
         raise ConfigError(

@@ -115,7 +115,8 @@ def test_the_grammar_reads_names_without_running_anything():
         read_side("(" * 10000 + "q" + ")" * 10000, "e")
 
 
-def test_the_numeric_twin_refuses_a_non_rigid_plant():
+def test_the_numeric_twin_designs_a_non_rigid_plant():
+    # tests/twin/test_described_twin.py checks the design itself.
     from symdesign.twin.design import numeric_design
-    with pytest.raises(ConfigError, match="the numeric twin cannot run on it"):
-        numeric_design(cfg(dict(TWO_MASS), Pv=50.0, Pp=10.0))
+    out = numeric_design(cfg(dict(TWO_MASS), Pv=40.0, Pp=8.0, settling_time=0.5))
+    assert out["states"] == ("q", "v", "q_l", "v_l") and len(out["K"]) == 4
