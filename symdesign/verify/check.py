@@ -35,8 +35,22 @@ _DEADBEAT = ("N1", "Q1", "N2", "Dc")
 _EPS_FACTOR = 1e-14
 
 
-def relative_difference(a: Any, b: Any) -> float:
-    """Normwise relative difference ``max|a - b| / max|b|`` (0 when both are None)."""
+#: The quantities in descending powers of ``s``: of two lengths, the shorter is padded at
+#: its front (its missing leading powers are zero), the others at their end.
+_DESCENDING = ("target", "Tf.num", "Tf.den")
+
+
+def relative_difference(a: Any, b: Any, *, descending: bool = False) -> float:
+    """Normwise relative difference ``max|a - b| / max|b|`` (0 when both are None).
+
+    Of two lengths the shorter is padded with zeros, at its end (ascending powers) or,
+    with ``descending``, at its front.
+
+    Examples
+    --------
+    >>> relative_difference([1.0, 2.0], [1.0, 2.0, 0.0]), relative_difference([2.0], [0.0, 2.0], descending=True)
+    (0.0, 0.0)
+    """
     if a is None and b is None:
         return 0.0
     if a is None or b is None:
@@ -45,7 +59,10 @@ def relative_difference(a: Any, b: Any) -> float:
     b = np.atleast_1d(np.asarray(b, dtype=float))
     if a.shape != b.shape:
         n = max(a.size, b.size)
-        a, b = np.pad(a, (0, n - a.size)), np.pad(b, (0, n - b.size))
+        if descending:
+            a, b = np.pad(a, (n - a.size, 0)), np.pad(b, (n - b.size, 0))
+        else:
+            a, b = np.pad(a, (0, n - a.size)), np.pad(b, (0, n - b.size))
     scale = float(np.max(np.abs(b)))
     diff = float(np.max(np.abs(a - b)))
     if scale == 0.0:
@@ -111,11 +128,24 @@ def compare(cfg: Config, *, tol: float = 1e-9) -> Report:
         cfg = replace(cfg, design=replace(cfg.design, peak_command=None, peak_force=None))
     sym = design(cfg)
     twin = numeric_design(cfg.with_gains(Pv=sym.Pv, Pp=sym.Pp))
+    return _compare(sym, twin, tol)
+
+
+def _compare(sym: Design, twin: dict[str, Any], tol: float) -> Report:
+    """The differences of every quantity, the same for every plant: ``K`` is compared in
+    the order of its feedback states, which must be the same on both sides (``states``,
+    compared when either side gives them: a described plant's)."""
     values = sym.to_dict()
     kappa = max(sym.sylvester_condition.values(), default=1.0)
     out = []
+    states = (tuple(getattr(sym, "states", None) or values.get("states") or ()),
+              tuple(twin.get("states") or ()))
+    if any(states):
+        same = states[0] == states[1]
+        out.append(Difference("states", list(states[0]), list(states[1]),
+                              0.0 if same else float("inf"), 0.0))
     for key in COMPARED:
         a, b = _pick(values, key), _pick(twin, key)
         t = max(tol, kappa * _EPS_FACTOR) if key in _DEADBEAT else tol
-        out.append(Difference(key, a, b, relative_difference(a, b), t))
+        out.append(Difference(key, a, b, relative_difference(a, b, descending=key in _DESCENDING), t))
     return Report(design=sym, differences=tuple(out))
