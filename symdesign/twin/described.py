@@ -28,7 +28,7 @@ sharing nothing with the symbolic path but the configuration's checked text:
    :func:`control.step_response` polished with :func:`scipy.optimize.brentq` on a matrix
    exponential, :func:`control.acker` for ``K``, the closed loop augmented with the
    integrator ``w`` and converted with :func:`control.ss2tf`, and the ZOH and
-   Diophantine steps of the rigid twin (:mod:`symdesign.twin.design`).
+   Diophantine steps of the rigid twin (:mod:`symdesign.twin.discrete`).
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ from symdesign.config import Config
 from symdesign.config.equation_text import SideValues, compile_side, split_equation
 from symdesign.config.plant_description import PlantDescription
 from symdesign.errors import ConfigError
+from symdesign.twin.discrete import _floats, _reference_q, _solve_diophantine, _strip_leading, _tf_arrays, _zoh_q
 
 __all__ = ["LinearPlant", "LoopModel", "linearize_at_rest", "target_polynomial", "settling_time",
            "ITAE", "MAX_LOOP_ORDER", "described_design"]
@@ -498,14 +499,6 @@ def described_design(cfg: Config) -> dict:
     >>> out["states"], len(out["K"]), len(out["Tf"]["den"]), len(out["Np"])
     (('v', 'i'), 2, 4, 4)
     """
-    from symdesign.twin.design import (
-        _floats,
-        _reference_q,
-        _solve_diophantine,
-        _strip_leading,
-        _tf_arrays,
-        _zoh_q,
-    )
     d, p = cfg.design, cfg.plant
     if d.settling_rule != "exact":
         raise ConfigError(f"design.settling_rule = {d.settling_rule!r}: a described plant "
