@@ -176,7 +176,9 @@ def _cmd_check(args) -> int:
     from symdesign.verify.check import compare
     if not (args.tol > 0 and math.isfinite(args.tol)):
         raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
-    cfg = load_config(args.config, args.overrides)
+    # Any structure: the comparison is the same for every plant (a described plant's symbolic
+    # design refuses it with one line until its loop design is derived).
+    cfg = load_config(args.config, args.overrides, any_structure=True)
     rep = compare(cfg, tol=args.tol)
     if args.json:
         print(json.dumps(json_safe(rep.to_dict()), indent=2, sort_keys=True))
