@@ -46,7 +46,7 @@ import numpy as np
 from symdesign.config import Config
 from symdesign.config.equation_text import SideValues, compile_side, split_equation
 from symdesign.config.plant_description import PlantDescription
-from symdesign.errors import ConfigError
+from symdesign.errors import ConfigError, ParameterError
 from symdesign.twin.discrete import _floats, _reference_q, _solve_diophantine, _strip_leading, _tf_arrays, _zoh_q
 
 __all__ = ["LinearPlant", "LoopModel", "linearize_at_rest", "target_polynomial", "settling_time",
@@ -488,6 +488,9 @@ def described_design(cfg: Config) -> dict:
         The plant has no state ``q`` (position loop) or ``v`` (velocity loop); a velocity
         loop keeps a position state; ``settling_rule = "thesis"``; the closed loop's order
         ``n + 1`` exceeds :data:`MAX_LOOP_ORDER`.
+    ParameterError
+        The loop's model is not controllable at the parameter values (``two_mass`` with
+        ``k = 0``).
 
     Examples
     --------
@@ -543,8 +546,14 @@ def described_design(cfg: Config) -> dict:
     tau = settling_time(target_polynomial(d.loop, d.method, n, 1.0, zeta, rho))
     wn = tau / float(d.settling_time)
     target = target_polynomial(d.loop, d.method, n, wn, zeta, rho)
+    rank = int(np.linalg.matrix_rank(control.ctrb(model.A, model.B)))
+    if rank < n:
+        raise ParameterError(
+            f"the {d.loop} loop's model of plant.structure = {p.structure!r} (states "
+            f"{', '.join(model.states)}) is not controllable at these parameter values (rank {rank} of "
+            f"{n}), so no K places its poles; 'symdesign derive CONFIG' shows the conditions")
+    controllable = True
     K = np.asarray(control.acker(model.A, model.B, np.roots(target)), dtype=float).ravel()
-    controllable = bool(np.linalg.matrix_rank(control.ctrb(model.A, model.B)) == n)
     observable = bool(np.linalg.matrix_rank(control.obsv(model.A, model.C)) == n)
 
     if d.deadbeat_model == "design":

@@ -5,6 +5,7 @@ an independent check (eig, DC gain, scipy's ZOH, the Diophantine identities)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 
@@ -17,7 +18,7 @@ from hypothesis import strategies as st
 
 from symdesign.config import config_from_dict
 from symdesign.config.plant_description import builtin, description_from_data
-from symdesign.errors import ConfigError
+from symdesign.errors import ConfigError, ParameterError
 from symdesign.twin.described import (
     ITAE,
     linearize_at_rest,
@@ -283,3 +284,44 @@ def test_the_refusals_of_the_described_design():
             "states": ["x", "w"], "input": "u", "outputs": ["x"]}
     with pytest.raises(ConfigError, match="does not have"):
         numeric_design(make(no_v))
+
+
+def test_an_uncontrollable_loop_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="not controllable at these parameter values"):
+        numeric_design(make({**TWO_MASS, "k": 0.0, "c": 0.0}))
+
+
+# ----------------------------------------------------------------------- against SymPy's reading
+NONLINEAR = {"equations": ["diff(q, t) = v", "diff(q_l, t) = v_l",
+                           "J*diff(q, t, 2) + m*sin(q)*cos(q_l) = u - k*tanh(q - q_l) - Fv*v*exp(q) - friction(v)",
+                           "J_l*diff(q_l, t, 2) - c*Abs(v)*v = k*sinh(q - q_l)/(1 + q**2) - Fv_l*atan(v_l)"],
+             "states": ["q", "v", "q_l", "v_l"], "input": "u", "outputs": ["q", "v"],
+             "signs": {"J_l": "positive"}}
+
+
+@functools.cache
+def sympy_reading(model):
+    """SymPy's linearization of NONLINEAR (the symbolic side; slow, so once per model)."""
+    from symdesign.symbolic.plants.linearization import linearize_description
+    return linearize_description(description_from_data(NONLINEAR, extra=EXTRA), model)
+
+
+EXTRA = ("J_l", "k", "c", "Fv_l", "m")
+
+
+@settings(max_examples=EXAMPLES)
+@given(vals=st.fixed_dictionaries({"J": positive, "Fc": st.floats(1e-3, 20.0), "Fv": nonnegative,
+                                   "J_l": positive, "k": nonnegative, "c": nonnegative,
+                                   "Fv_l": nonnegative, "m": positive}),
+       lam=positive, model=st.sampled_from(["omit", "tanh", "lugre"]))
+def test_the_twin_reads_the_equations_as_sympy_does(vals, lam, model):
+    desc = description_from_data(NONLINEAR, extra=EXTRA)
+    numbers = {**vals, "lam": lam, "sigma0": 1e3, "sigma1": 3.0}
+    lp = linearize_at_rest(desc, numbers, model)
+    ss = sympy_reading(model)
+    subs = {sym: numbers[sym.name] for sym in ss.A.free_symbols | ss.B.free_symbols}
+    assert lp.states == ss.states
+    np.testing.assert_allclose(lp.A, np.array(ss.A.xreplace(subs).evalf(), dtype=float), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(lp.B, np.array(ss.B.xreplace(subs).evalf(), dtype=float), rtol=1e-12)
+    for y in ("q", "v"):
+        assert lp.loop(y).states == ss.output(y).reduced().states
