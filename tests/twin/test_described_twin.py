@@ -325,3 +325,15 @@ def test_the_twin_reads_the_equations_as_sympy_does(vals, lam, model):
     np.testing.assert_allclose(lp.B, np.array(ss.B.xreplace(subs).evalf(), dtype=float), rtol=1e-12)
     for y in ("q", "v"):
         assert lp.loop(y).states == ss.output(y).reduced().states
+
+
+def test_a_velocity_loop_in_the_deflection_holds_a_velocity():
+    deflection = {**RIGID, "J_l": 0.0069, "k": 40.0, "c": 0.01, "Fv_l": 0.0,
+                  "equations": ["diff(d, t) = v - v_l",
+                                "J*diff(v, t) = u - k*d - c*(v - v_l) - Fv*v - friction(v)",
+                                "J_l*diff(v_l, t) = k*d + c*(v - v_l) - Fv_l*v_l"],
+                  "states": ["d", "v", "v_l"], "input": "u", "outputs": ["v"]}
+    out = numeric_design(make(deflection, loop="velocity"))
+    assert out["states"] == ("d", "v", "v_l") and len(out["Tf"]["den"]) == 5
+    num, den = out["Tf"]["num"], out["Tf"]["den"]
+    assert math.isclose(num[-1] / den[-1], 1.0, rel_tol=1e-9)
