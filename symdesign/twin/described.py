@@ -485,7 +485,8 @@ def described_design(cfg: Config) -> dict:
     Raises
     ------
     ConfigError
-        The plant has no state ``q`` (position loop) or ``v`` (velocity loop); a velocity
+        The plant has no state ``q`` (position loop) or ``v`` (velocity loop), or does not
+        name it among its outputs; a velocity
         loop keeps a position state; ``settling_rule = "thesis"``; the closed loop's order
         ``n + 1`` exceeds :data:`MAX_LOOP_ORDER`.
     ParameterError
@@ -518,6 +519,10 @@ def described_design(cfg: Config) -> dict:
     desc = p.description
     values = _values(cfg)
     y = "q" if d.loop == "position" else "v"
+    if y not in desc.outputs:
+        raise ConfigError(f"design.loop = {d.loop!r} controls the output {y!r}, which is not one of "
+                          f"plant.outputs ({', '.join(desc.outputs)}); measure the state {y} (add it "
+                          "to outputs)")
     plant = linearize_at_rest(desc, values, d.friction)
     model = plant.loop(y)
     if d.loop == "velocity" and model.positions:

@@ -282,8 +282,10 @@ def test_the_refusals_of_the_described_design():
         numeric_design(make(three))
     no_v = {**RIGID, "equations": ["diff(x, t) = w", "J*diff(x, t, 2) = u - Fv*w"],
             "states": ["x", "w"], "input": "u", "outputs": ["x"]}
-    with pytest.raises(ConfigError, match="does not have"):
+    with pytest.raises(ConfigError, match="output 'q', which is not one of plant.outputs"):
         numeric_design(make(no_v))
+    with pytest.raises(ConfigError, match="output 'v', which is not one of plant.outputs"):
+        numeric_design(make({**RIGID, **RIGID_TEXT, "outputs": ["q"]}, loop="velocity"))
 
 
 def test_an_uncontrollable_loop_is_a_parameter_error():
