@@ -64,6 +64,7 @@ class Design:
     B: list[list[float]] = field(default_factory=list)
     C: list[list[float]] = field(default_factory=list)
     D: list[list[float]] = field(default_factory=list)
+    states: tuple[str, ...] = ()
     _derivation: Derivation | None = field(default=None, repr=False, compare=False)
     _numbers: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
