@@ -86,6 +86,10 @@ class InnerLoop:
         The digital law's sample time (``None``: only the continuous law is used).
     u_max
         The digital law's force limit (``None``: unlimited).
+    states
+        The states ``K`` multiplies, in ``K``'s order (a described plant's feedback
+        states, :attr:`~symdesign.designs.closed_form.Design.states`); ``()``: the rigid
+        axis's ``v`` (velocity loop) or ``v, q`` (position loop).
 
     The gains may be numbers or SymPy symbols; the rows and matrices need numbers.
 
@@ -105,11 +109,18 @@ class InnerLoop:
     Pp: Any = None
     Ti: Any = None
     u_max: float | None = None
+    states: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.loop not in LOOPS:
             raise ValueError(f"loop {self.loop!r} is not one of {', '.join(LOOPS)}")
-        if len(self.K) != (1 if self.loop == "velocity" else 2):
+        if self.states:
+            needed = ("v",) if self.loop == "velocity" else ("q", "v")
+            if len(self.K) != len(self.states) or not set(needed) <= set(self.states):
+                raise ValueError(f"the {self.loop} loop over the states {', '.join(self.states)} "
+                                 f"needs one gain per state and the states {', '.join(needed)}; "
+                                 f"got {len(self.K)} gains")
+        elif len(self.K) != (1 if self.loop == "velocity" else 2):
             raise ValueError(f"the {self.loop} loop has {1 if self.loop == 'velocity' else 2} "
                              f"state-feedback gains, not {len(self.K)}")
 
@@ -118,7 +129,8 @@ class InnerLoop:
         """The inner loop of an evaluated design (:class:`~symdesign.designs.evaluate.Design`)."""
         cfg = design.config
         return cls(loop=cfg.design.loop, K=tuple(design.K), Pv=design.Pv, Pp=design.Pp,
-                   Ti=cfg.design.inner_period, u_max=cfg.limits.u_max)
+                   Ti=cfg.design.inner_period, u_max=cfg.limits.u_max,
+                   states=tuple(getattr(design, "states", ())))
 
     # -- the law, in any arithmetic
     def velocity_demand(self, c, q):
@@ -132,6 +144,37 @@ class InnerLoop:
         if self.loop == "velocity":
             return w - self.K[0] * v
         return w - self.K[0] * v - self.K[1] * q
+
+    @property
+    def feedback_states(self) -> tuple[str, ...]:
+        """The states ``K`` multiplies, in ``K``'s order: :attr:`states`, or the rigid
+        axis's ``("v",)`` / ``("v", "q")``.
+
+        Examples
+        --------
+        >>> InnerLoop(loop="position", K=(1.0, 2.0), Pv=1.0).feedback_states
+        ('v', 'q')
+        >>> InnerLoop(loop="position", K=(1.0, 2.0, 3.0, 4.0), Pv=1.0,
+        ...           states=("q", "v", "q_l", "v_l")).feedback_states
+        ('q', 'v', 'q_l', 'v_l')
+        """
+        return self.states or (("v",) if self.loop == "velocity" else ("v", "q"))
+
+    def state_force(self, w, x):
+        """The force before the limit over named states: ``u* = w - sum_i K_i x[s_i]``,
+        ``s_i`` the :attr:`feedback_states` (``x`` maps each name to its value).
+
+        For the rigid axis it is :meth:`force`: ``w - K v`` or ``w - K1 v - K2 q``.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> law = InnerLoop(loop="position", K=sp.symbols("K_0:4"), Pv=1.0,
+        ...                 states=("q", "v", "q_l", "v_l"))
+        >>> law.state_force(sp.Symbol("w"), {s: sp.Symbol(s) for s in law.feedback_states})
+        -K_0*q - K_1*v - K_2*q_l - K_3*v_l + w
+        """
+        return w - sum(k * x[s] for k, s in zip(self.K, self.feedback_states))
 
     def integrator_rate(self, rv, v):
         """The continuous law's ``w' = Pv (rv - v)``."""
