@@ -13,6 +13,7 @@ Inner loop, once per inner sample ``Ti`` (forward-Euler integral)::
 
     rv = c                      (velocity loop)     rv = Pp (c - q)   (position loop)
     u* = w - K v                (velocity loop)     u* = w - K1 v - K2 q
+    u* = w - sum_i K_i x_i      (a described plant: K over its feedback states x, in order)
     u  = clamp(u*, u_max)
     w += Ti Pv (rv - v)   unless u* is saturated and rv - v would drive it further
                            (conditional integration: the anti-windup)
@@ -62,18 +63,42 @@ class TwinLaw:
     It satisfies the :class:`~symdesign.sim.controller.Controller` protocol, so the
     simulator runs it as it runs a generated controller: ``loop`` is ``"position"`` when
     ``Pp`` is given, ``T = inner_ratio Ti`` unless given.
+
+    ``states`` (a described plant's feedback states, ``K`` in their order) makes
+    :meth:`inner_step` take them after ``c``, as the generated code does
+    (``inner_step(c, q, v, q_l, v_l)``), and is then the protocol's ``states`` fact;
+    without it the law is the rigid axis's ``inner_step(c, q, v)``.
+
+    Examples
+    --------
+    >>> law = TwinLaw(N1=[1.0], N2=[0.0], Dc=[1.0], K=[1.0, 0.5, 2.0, 0.25], Pv=10.0, Pp=4.0,
+    ...               Ti=0.001, states=("q", "v", "q_l", "v_l"))
+    >>> law.states, law.inner_step(0.0, 1.0, 0.0, 0.0, 0.0)
+    (('q', 'v', 'q_l', 'v_l'), -1.0)
     """
 
     def __init__(self, *, N1: Sequence[float], N2: Sequence[float], Dc: Sequence[float],
                  K: Sequence[float], Pv: float, Pp: float | None, Ti: float,
                  u_max: float | None = None, c_max: float | None = None,
                  compensation: FrictionCompensation | None = None,
-                 T: float | None = None, inner_ratio: int = 1):
+                 T: float | None = None, inner_ratio: int = 1, states: Sequence[str] = ()):
         if abs(Dc[0] - 1.0) > 1e-12:
             raise ValueError(f"Dc(0) must be 1, got {Dc[0]}")
         self.N1, self.N2, self.Dc = list(N1), list(N2), list(Dc)
         self.K, self.Pv, self.Pp, self.Ti = list(K), Pv, Pp, Ti
         self.loop = "velocity" if Pp is None else "position"
+        # What inner_step takes after c, and which of them each gain multiplies.
+        measured = tuple(states) or ("q", "v")
+        on = tuple(states) or (("v",) if Pp is None else ("v", "q"))
+        if len(on) != len(self.K) or "v" not in measured or (Pp is not None and "q" not in measured):
+            raise ValueError(f"{len(self.K)} gains K for the states {', '.join(on)}: give one gain per "
+                             "state, and the states v (and q in the position loop)")
+        if states:
+            self.states = tuple(states)
+        self._arity = len(measured)
+        self._q = measured.index("q") if "q" in measured else None
+        self._v = measured.index("v")
+        self._gains = [(k, measured.index(x)) for k, x in zip(self.K, on)]
         self.inner_ratio = inner_ratio
         self.T = Ti * inner_ratio if T is None else T
         self.u_max, self.c_max = u_max, c_max
@@ -101,14 +126,16 @@ class TwinLaw:
             self.c.appendleft(c)
         return c
 
-    def inner_step(self, c: float, q: float, v: float) -> float:
-        """One inner sample: command, position and velocity in, motor force out."""
-        if self.Pp is None:
-            rv = c
-            u_star = self.w - self.K[0] * v
-        else:
-            rv = self.Pp * (c - q)
-            u_star = self.w - self.K[0] * v - self.K[1] * q
+    def inner_step(self, c: float, *measured: float) -> float:
+        """One inner sample: command and the measured states in (``q, v`` for the rigid
+        axis, else ``states``), motor force out."""
+        if len(measured) != self._arity:
+            raise TypeError(f"inner_step takes c and {self._arity} states, got {len(measured)}")
+        v = measured[self._v]
+        rv = c if self.Pp is None else self.Pp * (c - measured[self._q])
+        u_star = self.w
+        for k, i in self._gains:
+            u_star -= k * measured[i]
         comp = self.compensation
         if comp is not None:
             u_star += comp.force(rv, v)
@@ -188,7 +215,8 @@ class FrictionCompensation:
 
 
 def twin_law(cfg: Config, numeric: dict[str, Any]) -> TwinLaw:
-    """The :class:`TwinLaw` of ``cfg`` from the twin's design ``numeric``."""
+    """The :class:`TwinLaw` of ``cfg`` from the twin's design ``numeric`` (its ``"states"``, a
+    described plant's feedback states, when it has them)."""
     deadbeat = numeric["N1"] is not None
     return TwinLaw(
         N1=numeric["N1"] if deadbeat else [1.0],
@@ -196,7 +224,8 @@ def twin_law(cfg: Config, numeric: dict[str, Any]) -> TwinLaw:
         Dc=numeric["Dc"] if deadbeat else [1.0],
         K=numeric["K"], Pv=numeric["Pv"], Pp=numeric["Pp"], Ti=cfg.design.inner_period,
         u_max=cfg.limits.u_max, c_max=cfg.limits.c_max, compensation=_compensation(cfg),
-        T=cfg.design.sample_time, inner_ratio=cfg.design.inner_ratio)
+        T=cfg.design.sample_time, inner_ratio=cfg.design.inner_ratio,
+        states=tuple(numeric.get("states", ())))
 
 
 def _compensation(cfg: Config) -> FrictionCompensation | None:
