@@ -95,14 +95,31 @@ def quantization_line(name: str, report: dict[str, Any]) -> str:
             + ("stable" if report["stable"] else "UNSTABLE"))
 
 
-def _render(cfg: Config, name: str, languages: Iterable[str]) -> tuple[dict[str, str | bytes], dict, dict]:
+def _design_of(cfg_or_design):
+    """The evaluated design: ``design(cfg)`` for a :class:`~symdesign.config.Config`, the
+    object itself for a design (anything with the design's numbers and its ``config``)."""
+    if isinstance(cfg_or_design, Config):
+        from symdesign.designs.evaluate import design
+        return design(cfg_or_design)
+    if not isinstance(getattr(cfg_or_design, "config", None), Config):
+        raise ConfigError(f"cannot generate a controller from a {type(cfg_or_design).__name__}; give a "
+                          "Config (symdesign.load_config) or a Design (symdesign.design)")
+    return cfg_or_design
+
+
+def _render(cfg, name: str, languages: Iterable[str]) -> tuple[dict[str, str | bytes], dict, dict]:
     """The files, the spec and the quantization report; refused when the stored
-    controller would make the loop unstable (:class:`~symdesign.errors.QuantizationError`)."""
-    from symdesign.designs.evaluate import design
+    controller would make the loop unstable (:class:`~symdesign.errors.QuantizationError`).
+
+    ``cfg`` is a configuration, designed here, or an evaluated design."""
     check_name(name)
     langs = parse_languages(tuple(languages))
-    d = design(cfg)
+    d = _design_of(cfg)
     spec = controller_spec(d, name=name)
+    if FMU in langs and "states" in spec:
+        raise ConfigError(f"controller {name!r}: --lang fmu packs the rigid axis's inner_step(c, q, v); "
+                          f"this design's inner_step takes {', '.join(spec['states'])}: choose from "
+                          "python, c")
     report = quantization_report(spec, Np=d.Np, Dp=d.Dp)
     if not report["stable"]:
         raise QuantizationError(
@@ -195,11 +212,15 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
+def generate(cfg, *, name: str, out_dir: str | Path = "generated",
              languages: Iterable[str] = ("python", "c"),
              source: dict[str, Any] | None = None,
              on_report: Callable[[str, dict[str, Any]], None] | None = None) -> list[Path]:
     """Design ``cfg``, render controller ``name`` and write it into ``out_dir``.
+
+    ``cfg`` is a :class:`~symdesign.config.Config`, or an evaluated design (a
+    :class:`~symdesign.designs.closed_form.Design`, rigid or of a described plant with
+    its ``states``), rendered as it is.
 
     The closed loop's poles with the coefficients as stored are checked first
     (:func:`~symdesign.codegen.quantization.quantization_report`): a stored controller that
@@ -236,7 +257,8 @@ def generate(cfg: Config, *, name: str, out_dir: str | Path = "generated",
     out = _out_folder(out_dir, files, create=True)
     with folder_lock(out):
         entries = _read_manifest(out)
-        entries[name] = _entry(spec, files, source or {"config": cfg.to_dict()}, report)
+        config = cfg if isinstance(cfg, Config) else cfg.config
+        entries[name] = _entry(spec, files, source or {"config": config.to_dict()}, report)
         written = write_files({**files, MANIFEST: _manifest_text(entries)}, out, last=MANIFEST)
     if on_report is not None:
         on_report(name, report)

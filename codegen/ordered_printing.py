@@ -213,9 +213,10 @@ def _inner(spec: dict[str, Any]) -> dict[str, tuple]:
     sym = sp.Symbol
     position = spec["loop"] == "position"
     law = InnerLoop(loop=spec["loop"], K=tuple(sym(f"k:K_{i}") for i in range(len(spec["K"]))),
-                    Pv=sym("k:Pv"), Pp=sym("k:Pp") if position else None, Ti=sym("k:Ti"))
+                    Pv=sym("k:Pv"), Pp=sym("k:Pp") if position else None, Ti=sym("k:Ti"),
+                    states=tuple(spec.get("states", ())))
     c, q, v, w = sym("c"), sym("q"), sym("v"), sym("s:w")
-    u = _from_sympy(law.force(w, q, v))
+    u = _from_sympy(law.state_force(w, {s: sym(s) for s in law.feedback_states}))
     comp = spec.get("compensation")
     if comp is not None:
         u = ("add", (list(u[1]) if u[0] == "add" else [(1, u)]) + _compensation_force(comp))

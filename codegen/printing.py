@@ -93,16 +93,23 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
     --------
     >>> inner_terms({"name": "p", "loop": "position", "K": [1.0, 2.0]}, "c")
     {'rv': 'p_Pp*(c - q)', 'u': '-p_K_0*v - p_K_1*q + s->w', 'dw': 'p_Pv*p_Ti*(rv - v)'}
+
+    A described plant's spec names the states ``K`` multiplies (``"states"``):
+
+    >>> inner_terms({"name": "p", "loop": "position", "K": [1.0, 2.0, 3.0, 4.0],
+    ...              "states": ["q", "v", "q_l", "v_l"]}, "python")["u"]
+    '-self.K_0*q - self.K_1*v - self.K_2*q_l - self.K_3*v_l + self._w'
     """
     pr = printer(spec, lang)
     sym = sp.Symbol
     const = pr.const
     position = spec["loop"] == "position"
     law = InnerLoop(loop=spec["loop"], K=tuple(sym(const(f"K_{i}")) for i in range(len(spec["K"]))),
-                    Pv=sym(const("Pv")), Pp=sym(const("Pp")) if position else None, Ti=sym(const("Ti")))
+                    Pv=sym(const("Pv")), Pp=sym(const("Pp")) if position else None, Ti=sym(const("Ti")),
+                    states=tuple(spec.get("states", ())))
     c, q, v, w = sym("c"), sym("q"), sym("v"), sym(pr.state("w"))
     rv = law.velocity_demand(c, q)
-    u = law.force(w, q, v)
+    u = law.state_force(w, {s: sym(s) for s in law.feedback_states})
     incr = law.integrator_increment(sym("rv"), v)
     comp = spec.get("compensation")
     if comp is not None:

@@ -109,6 +109,7 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         "unused_outer": len(_state_fields(spec)) == 1 + len(compensation_fields(spec)),
         "config_lines": config_lines,
         "spec_hash": spec_hash(spec),
+        **_measured_context(spec),
         **_compensation_context(spec, lang),
         **_default_arithmetic(spec, lang, terms),
     }
@@ -123,6 +124,32 @@ def _context(spec: dict[str, Any], lang: str) -> dict[str, Any]:
         from symdesign.codegen.retune import retune_context
         ctx.update(retune_context(spec, lang, ctx["constants"]))
     return ctx
+
+
+def _measured_context(spec: dict[str, Any]) -> dict[str, Any]:
+    """What ``inner_step`` takes and what ``K`` multiplies, from the spec alone.
+
+    A spec with ``"states"`` (a described plant's feedback states, in ``K``'s order) takes
+    them as ``inner_step``'s arguments after ``c``; a spec without is the rigid axis's,
+    ``inner_step(c, q, v)`` with ``K`` on ``v`` (and ``q``).  ``unused_args``: the arguments
+    the law does not read (C voids them).
+
+    Examples
+    --------
+    >>> ctx = _measured_context({"loop": "position", "K": [1.0, 2.0, 3.0, 4.0],
+    ...                          "states": ["q", "v", "q_l", "v_l"]})
+    >>> ctx["inner_args"], ctx["k_on"][2], ctx["unused_args"]
+    (['q', 'v', 'q_l', 'v_l'], 'K_2 on q_l', [])
+    >>> _measured_context({"loop": "velocity", "K": [0.3]})["unused_args"]
+    ['q']
+    """
+    states = list(spec.get("states", ()))
+    on = states or (["v"] if spec["loop"] == "velocity" else ["v", "q"])
+    args = states or ["q", "v"]
+    read = set(on) | {"v"} | ({"q"} if spec["loop"] == "position" else set())
+    return {"inner_args": args, "states": states,
+            "k_on": [f"K_{i} on {x}" for i, x in enumerate(on)],
+            "unused_args": [a for a in args if a not in read]}
 
 
 def _default_arithmetic(spec: dict[str, Any], lang: str, terms: dict[str, Any]) -> dict[str, Any]:

@@ -30,8 +30,8 @@ from symdesign.designs.margins import controller_poles, controller_stable
 from symdesign.errors import ConfigError
 from symdesign.symbolic.cache import source_hash
 
-__all__ = ["controller_spec", "spec_hash", "check_name", "INNER_METHOD", "LUGRE_NOTE", "compensation_spec",
-           "trajectory_spec", "unstable_compensator_note"]
+__all__ = ["controller_spec", "spec_hash", "check_name", "check_states", "INNER_METHOD", "LUGRE_NOTE",
+           "compensation_spec", "trajectory_spec", "unstable_compensator_note"]
 
 
 #: What the inner loop of a ``friction = "lugre"`` design assumes (docs/simulation.md, "Dynamic friction models").
@@ -80,10 +80,70 @@ def check_name(name: str) -> str:
     return name
 
 
+#: Names the generated ``inner_step`` uses itself: no measured state may take one.
+_LAW_NAMES = frozenset({"c", "s", "self", "rv", "u", "u_star", "e", "r", "y", "v_ref", "sv", "s_ff",
+                        "d_hat", "dfc", "math", "struct"})
+
+
+def check_states(states) -> tuple[str, ...]:
+    """A described design's feedback states, checked as ``inner_step``'s argument names.
+
+    Each must be a Python and C identifier, used once, and none of the names the law
+    uses itself (``c``, ``s``, ``rv``, ``u``, ...); else a one-line
+    :class:`~symdesign.errors.ConfigError` naming it.
+
+    Examples
+    --------
+    >>> check_states(("q", "v", "q_l", "v_l"))
+    ('q', 'v', 'q_l', 'v_l')
+    >>> check_states(("q", "v", "u"))                       # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symdesign.errors.ConfigError: the plant's state 'u' cannot be an argument of the generated inner_step...
+    """
+    states = tuple(states)
+    for x in states:
+        if (not isinstance(x, str) or not _NAME.fullmatch(x) or keyword.iskeyword(x)
+                or x in _C_RESERVED or x in _LAW_NAMES or x.startswith("_")):
+            raise ConfigError(
+                f"the plant's state {x!r} cannot be an argument of the generated inner_step: name "
+                "the states with identifiers (letters, digits and '_', not starting with '_' or a "
+                f"digit) other than {', '.join(sorted(_LAW_NAMES))} and C's keywords")
+    if len(set(states)) != len(states):
+        raise ConfigError(f"the plant's states {', '.join(states)} name one state twice; give "
+                          "each state its own name")
+    return states
+
+
+def _check_described(design, cfg) -> tuple[str, ...]:
+    """A described design's states, after refusing what its generated code does not do."""
+    states = check_states(design.states)
+    if len(design.K) != len(states):
+        raise ConfigError(f"the design has {len(design.K)} gains K for the {len(states)} states "
+                          f"{', '.join(states)}; a described design has one gain per feedback state")
+    if cfg.codegen.retune:
+        raise ConfigError(f"[codegen] retune = true is for the rigid axis; the {cfg.plant.structure!r} "
+                          "plant's generated code stores its design's coefficients: set "
+                          "codegen.retune = false and regenerate for new parameters")
+    if cfg.compensation.enabled:
+        raise ConfigError(f"[compensation] is for the rigid axis (its laws assume J v' = u - Fv v - "
+                          f"F(v)); the {cfg.plant.structure!r} plant's generated code has none: "
+                          "remove the [compensation] table (feedforward = 'none', estimator = 'none')")
+    return states
+
+
 def controller_spec(design, *, name: str) -> dict[str, Any]:
-    """Plain data of the digital controller of ``design``, for the templates."""
+    """Plain data of the digital controller of ``design``, for the templates.
+
+    A described plant's design (its ``states`` not empty) adds ``"states"``: the
+    feedback states ``K`` multiplies, in ``K``'s order, which the generated
+    ``inner_step`` takes after ``c``.  The rigid axis's spec has no such key.
+    """
     check_name(name)
     cfg = design.config
+    states = tuple(getattr(design, "states", ()))
+    if states:
+        _check_described(design, cfg)
     deadbeat = design.N1 is not None
     spec: dict[str, Any] = {
         "name": name,
@@ -105,6 +165,9 @@ def controller_spec(design, *, name: str) -> dict[str, Any]:
         "config": _design_config(cfg),
         "derivation_hash": source_hash(),
     }
+    if states:
+        # Only a described plant's: the rigid spec (and so every file) is unchanged.
+        spec["states"] = list(states)
     if cfg.design.design_model == "lugre":
         # Only LuGre designs carry the note, so the specs of the others are unchanged.
         spec["design_model_note"] = LUGRE_NOTE
