@@ -98,7 +98,7 @@ def inner_terms(spec: dict[str, Any], lang: str) -> dict[str, str]:
 
     >>> inner_terms({"name": "p", "loop": "position", "K": [1.0, 2.0, 3.0, 4.0],
     ...              "states": ["q", "v", "q_l", "v_l"]}, "python")["u"]
-    '-self.K_0*q - self.K_1*v - self.K_2*q_l - self.K_3*v_l + self._w'
+    '-q*self.K_0 - q_l*self.K_2 - self.K_1*v - self.K_3*v_l + self._w'
     """
     pr = printer(spec, lang)
     sym = sp.Symbol

@@ -43,6 +43,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import signal
 
 import symdesign.codegen.generate as cg
@@ -133,6 +135,7 @@ def _hand_design(plant: dict, A, B, states: tuple[str, ...], loop: str, *, wn: f
     Np[0] = 0.0
     m = n + 1
     N2, Dc = _diophantine(Np, Dp, m - 1, m - 1)
+    Dc[0] = 1.0                                     # exactly: the q^0 row is Dp(0) Dc(0) = 1
     Dr = np.array([1.0, -1.0])                      # a step's internal model
     N1, Q1 = _diophantine(Np, Dr, 0, m - 1)
     mat = lambda M: [list(map(float, row)) for row in np.atleast_2d(M)]  # noqa: E731
@@ -144,14 +147,14 @@ def _hand_design(plant: dict, A, B, states: tuple[str, ...], loop: str, *, wn: f
         D=[[0.0]], _derivation=None)
 
 
-def _two_mass_design(*sets: str):
-    p = TWO_MASS
+def _two_mass_design(*sets: str, plant: dict | None = None, wn: float = 20.0):
+    p = TWO_MASS if plant is None else plant
     A = [[0, 1, 0, 0],
          [-p["k"] / p["J"], -(p["c"] + p["Fv"]) / p["J"], p["k"] / p["J"], p["c"] / p["J"]],
          [0, 0, 0, 1],
          [p["k"] / p["J_l"], p["c"] / p["J_l"], -p["k"] / p["J_l"], -(p["c"] + p["Fv_l"]) / p["J_l"]]]
     B = [0.0, 1.0 / p["J"], 0.0, 0.0]
-    return _hand_design(p, A, B, ("q", "v", "q_l", "v_l"), "position", wn=20.0, sets=sets)
+    return _hand_design(p, A, B, ("q", "v", "q_l", "v_l"), "position", wn=wn, sets=sets)
 
 
 def _current_design(*sets: str):
@@ -373,6 +376,29 @@ def test_the_float_controller_matches_its_c_bit_for_bit_and_the_twin_to_float_ro
     twin = _drive(_twin(d), inp, c_inner=py["c"].tolist())
     for key in ("c", "u"):
         assert np.linalg.norm(py[key] - twin[key]) <= 1e-4 * np.linalg.norm(twin[key]), key
+
+
+@settings(max_examples=max(5, settings().max_examples // 10), deadline=None)
+@given(inertia_ratio=st.floats(0.2, 5.0), resonance=st.floats(2.0, 10.0), c=st.floats(0.0, 0.05),
+       Fv_l=st.floats(0.0, 0.02), wn=st.floats(5.0, 40.0), seed=st.integers(0, 2**31))
+def test_random_two_mass_parameters_give_the_twin_law(inertia_ratio, resonance, c, Fv_l, wn, seed,
+                                                      tmp_path_factory):
+    """Random inertias, stiffness (the resonance a multiple of wn), damping and gains, with
+    the settling target's repeated poles: the generated Python computes the twin's law."""
+    J = TWO_MASS["J"]
+    plant = {**TWO_MASS, "J_l": J * inertia_ratio, "c": c, "Fv_l": Fv_l,
+             "k": (resonance * wn) ** 2 / (1 / J + 1 / (J * inertia_ratio))}
+    d = _two_mass_design(plant=plant, wn=wn)
+    name = f"tm_rand_{seed}"
+    folder = tmp_path_factory.mktemp("random")
+    files = render_files(controller_spec(d, name=name), languages=("python",))
+    (folder / f"{name}.py").write_text(files[f"{name}.py"])
+    ratio = d.config.design.inner_ratio
+    inp = _inputs(seed, 12, ratio, 4)
+    ref = _drive(_twin(d), inp)
+    got = _drive(_module(folder / f"{name}.py").Controller(), inp, c_inner=ref["c"].tolist())
+    _close(f"{name} c", got["c"], ref["c"])
+    _close(f"{name} u", got["u"], ref["u"])
 
 
 # ============================================================== 4. determinism, the API
