@@ -140,7 +140,14 @@ class InnerLoop:
         return self.Pp * (c - q)
 
     def force(self, w, q, v):
-        """The motor force before the limit: ``u* = w - K v`` or ``w - K1 v - K2 q``."""
+        """The motor force before the limit: ``u* = w - K v`` or ``w - K1 v - K2 q``.
+
+        The rigid axis's; a loop over named :attr:`states` takes them all
+        (:meth:`state_force`), so it is refused here rather than read wrongly.
+        """
+        if self.states:
+            raise ValueError(f"the loop over the states {', '.join(self.states)} needs every one of "
+                             "them: use state_force(w, x)")
         if self.loop == "velocity":
             return w - self.K[0] * v
         return w - self.K[0] * v - self.K[1] * q
