@@ -97,12 +97,14 @@ def _hand_design(plant: dict, A, B, states: tuple[str, ...], loop: str, *, wn: f
     """A described plant's design, by NumPy and SciPy, in a rigid ``Design`` of ``loop``."""
     A, B = np.asarray(A, float), np.asarray(B, float).reshape(-1, 1)
     n = A.shape[0]
-    base_sets = ["design.friction=omit", "design.settling_rule=exact", "design.settling_time=0.3",
-                 "design.sample_time=0.01", *sets]
+    # The rigid case-3 design of the loop (its closed forms are derived once per session
+    # for generated/ anyway) lends the object, the rates and Pv, Pp.
     example = "position_settling.toml" if loop == "position" else "velocity_settling.toml"
-    rigid = design(load_config(ROOT / "examples" / example, base_sets))
+    rigid = design(load_config(ROOT / "examples" / example, ["design.friction=omit", *sets]))
     data = rigid.config.to_dict()
     data["plant"] = dict(plant)
+    # What a described plant's design takes (docs/plants.md): the exact settling rule.
+    data["design"].update(settling_rule="exact", settling_time=0.3)
     cfg = config_from_dict(data)
     assert not cfg.plant.is_rigid
     poles = [-wn] + [-ratio * wn] * (n - 1)           # the settling target, repeated poles
@@ -416,6 +418,17 @@ def test_rendering_is_deterministic_and_generate_rewrites_nothing(designs, out_d
     entry = json.loads((tmp_path / cg.MANIFEST).read_text())["controllers"]["tm_pos"]
     assert entry["source"]["config"]["plant"]["structure"] == "two_mass"
     assert entry["quantization"]["stable"] is True
+
+
+def test_generate_from_a_rigid_design_object_writes_what_its_config_writes(tmp_path):
+    cfg = load_config(ROOT / "examples" / "velocity_settling.toml")
+    a = cg.generate(cfg, name="vel", out_dir=tmp_path / "a")
+    b = cg.generate(design(cfg), name="vel", out_dir=tmp_path / "b")
+    assert [p.name for p in a] == [p.name for p in b]
+    for pa, pb in zip(a, b):
+        assert pa.read_bytes() == pb.read_bytes(), pa.name
+    ma, mb = (json.loads((tmp_path / x / cg.MANIFEST).read_text()) for x in "ab")
+    assert ma == mb
 
 
 def test_the_generated_python_passes_ruff(out_dir):
