@@ -174,6 +174,7 @@ DESIGNS = {
     "tm_pos_float": lambda: _two_mass_design("codegen.precision=float"),
     "cur_vel": lambda: _current_design(),
     "cur_vel_lim": lambda: _current_design("limits.u_max=2.0"),
+    "cur_vel_float_delta": lambda: _current_design("codegen.precision=float", "codegen.realization=delta"),
 }
 
 
@@ -364,8 +365,8 @@ def test_python_and_c_compute_the_twin_law_on_random_inputs(name, designs, out_d
 
 
 @pytest.mark.skipif(GCC is None, reason="gcc is not installed")
-def test_the_float_controller_matches_its_c_bit_for_bit_and_the_twin_to_float_rounding(designs, out_dir):
-    name = "tm_pos_float"
+@pytest.mark.parametrize("name", ["tm_pos_float", "cur_vel_float_delta"])
+def test_the_float_controller_matches_its_c_bit_for_bit_and_the_twin_to_float_rounding(name, designs, out_dir):
     d = designs[name]
     ratio = d.config.design.inner_ratio
     # 15 outer samples: driven open loop by random y, this design's compensator 1/Dc is
