@@ -38,17 +38,19 @@ def add_parsers(sub) -> None:
 def _cmd_design(args) -> int:
     from symdesign.designs.evaluate import design
     from symdesign.designs.margins import robustness
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, any_structure=True)
     d = design(cfg)
-    # The margins and the compensator's poles (docs/margins.md) join the design's own keys.
-    out = {**d.to_dict(), **robustness(d)}
+    # The margins and the compensator's poles (docs/margins.md) join the design's own keys;
+    # a described plant's (docs/plants.md) are not derived yet.
+    out = {**d.to_dict(), **(robustness(d) if cfg.plant.is_rigid else {})}
     if args.json:
         print(json.dumps(json_safe(out), indent=2, sort_keys=True))
         return EXIT_OK
     print(f"{out['loop']} loop, design model {out['friction']}, {out['method']}, "
           f"{out['controller']} (Tf from the {out['deadbeat_model']} model), {out['reference']} reference")
     zeta = "-" if out["zeta"] is None else f"{out['zeta']:.6g}"
-    print(f"  zeta = {zeta}   wn = {out['wn']:.6g} rad/s   K = {fmt_poly(out['K'])}")
+    print(f"  zeta = {zeta}   wn = {out['wn']:.6g} rad/s   K = {fmt_poly(out['K'])}"
+          + (f"   (on {', '.join(out['states'])})" if "states" in out else ""))
     rule = ("exact (the placed poles settle, 2 % band, at the settling time)"
             if out["settling_rule"] == "exact" else "thesis (the thesis's envelope formula, band = overshoot)")
     print(f"  settling rule: {rule}")
@@ -68,6 +70,10 @@ def _cmd_design(args) -> int:
               "or numerically degenerate loop: check the gains and the times); pole placement "
               f"alone {a['placement_settling_time']:.4g} s")
     print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
+    if "margins" not in out:
+        print(f"  plant.structure = {cfg.plant.structure!r}: margins and the other commands (check, "
+              "generate, simulate) are not available for it yet")
+        return EXIT_OK
     print(margins_block(out["margins"]))
     print(compensator_line(out))
     return EXIT_OK

@@ -97,6 +97,8 @@ KEY_DOCS: dict[str, dict[str, str]] = {
         "peak_command": "effort-limited deadbeat: the largest |c| allowed on the linear model",
         "peak_force": "effort-limited deadbeat: the largest |u| allowed on the linear model",
         "max_extra_degree": "how far the effort search raises the tracking degrees; default 4",
+        "pole_ratio": "described plants, method = settling: the further placed poles sit at "
+                      "pole_ratio * wn, a number > 1; default 5.0 (the rigid axis ignores it)",
     },
     "reference": {
         "kind": "step (A), ramp (A t) or sine (A sin(omega t))",

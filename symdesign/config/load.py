@@ -385,6 +385,12 @@ def _design(values: dict[str, Any]) -> DesignOptions:
     for key in ("Pv", "Pp"):
         if key in values:
             out[key] = positive("design", key, values[key], "; leave it out to choose it automatically")
+    if "pole_ratio" in values:
+        rho = number("design", "pole_ratio", values["pole_ratio"])
+        if not rho > 1.0:
+            raise ParameterError(f"design.pole_ratio = {values['pole_ratio']!r} must be a number > 1 "
+                                 "(the further placed poles at rho wn, beyond wn); default 5.0")
+        out["pole_ratio"] = rho
     out["tracking_degrees"] = _degrees("tracking_degrees", values.get("tracking_degrees"))
     out["feedback_degrees"] = _degrees("feedback_degrees", values.get("feedback_degrees"))
     if "inner_sample_time" in values:

@@ -40,6 +40,8 @@ Examples
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 import math
 import tomllib
 from collections.abc import Mapping
@@ -53,7 +55,7 @@ from symdesign.errors import ConfigError, ParameterError
 
 __all__ = ["PlantDescription", "STRUCTURES", "BUILTIN_STRUCTURES", "SIGNS", "RIGID_PARAMETERS",
            "DESCRIPTION_KEYS", "TAKEN_NAMES", "builtin", "description_from_data", "parameter_values",
-           "loop_design_unavailable", "MAX_EQUATIONS"]
+           "loop_design_unavailable", "MAX_EQUATIONS", "plant_digest"]
 
 #: The folder of the built-in structures, one TOML file each.
 STRUCTURES_DIR = Path(__file__).parent / "structures"
@@ -125,6 +127,23 @@ class PlantDescription:
         if self.signs:
             out["signs"] = dict(self.signs)
         return out
+
+
+def plant_digest(desc: PlantDescription) -> str:
+    """SHA-256 (hex) of the description's canonical text: its equations, states, input,
+    outputs and signs (not its name, summary or meanings), the plant part of a derivation's key.
+
+    Examples
+    --------
+    >>> d = builtin("two_mass")
+    >>> len(plant_digest(d)), plant_digest(d) == plant_digest(builtin("two_mass"))
+    (64, True)
+    """
+    text = json.dumps({"equations": list(desc.equations), "states": list(desc.states),
+                       "input": desc.input, "outputs": list(desc.outputs),
+                       "signs": [list(p) for p in desc.signs]},
+                      sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def loop_design_unavailable(structure: str, what: str = "this command") -> str:

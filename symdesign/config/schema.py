@@ -16,11 +16,11 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 from symdesign.config.checks import positive
-from symdesign.config.vocabulary import INNER_RATIO_DEFAULT, MAX_EXTRA_DEGREE_DEFAULT
+from symdesign.config.vocabulary import INNER_RATIO_DEFAULT, MAX_EXTRA_DEGREE_DEFAULT, POLE_RATIO_DEFAULT
 from symdesign.errors import ConfigError
 
 __all__ = ["Plant", "DesignOptions", "Limits", "Reference", "Structure", "Config", "Compensation",
@@ -132,6 +132,15 @@ class DesignOptions:
     peak_command: float | None = None
     peak_force: float | None = None
     max_extra_degree: int | None = None
+    #: Described plants, ``method = "settling"``: the ratio of the further placed poles
+    #: ``(s + rho wn)`` to ``wn`` (a float > 1); ``None``: :data:`POLE_RATIO_DEFAULT`.
+    #: The rigid axis ignores it.
+    pole_ratio: float | None = None
+
+    @property
+    def rho(self) -> float:
+        """``pole_ratio``, default :data:`POLE_RATIO_DEFAULT` (5.0)."""
+        return POLE_RATIO_DEFAULT if self.pole_ratio is None else self.pole_ratio
 
     @property
     def design_model(self) -> str:
@@ -198,11 +207,31 @@ class Structure:
     #: ``"thesis"``: ``wn`` is the thesis's closed form in ``PO, Ts``; ``"exact"``: ``wn``
     #: is the numeric input ``wn_spec`` (computed in :mod:`symdesign.designs.settling`).
     settling_rule: str = "thesis"
+    #: The plant's structure (``"rigid"``, a built-in or ``"custom"``) and a SHA-256 prefix of
+    #: its description's canonical text (:func:`plant_digest`; ``""`` for the rigid axis).
+    plant: str = "rigid"
+    plant_digest: str = ""
+    #: The description itself (not part of the key or of equality: the digest stands for it),
+    #: so that a cache miss can derive a custom plant; ``None`` for the rigid axis.
+    description: Any = field(default=None, compare=False, repr=False)
 
     @property
     def design_model(self) -> str:
         """The design friction model (``[design] friction``), as :attr:`DesignOptions.design_model`."""
         return self.friction
+
+    @property
+    def is_rigid(self) -> bool:
+        """Whether the structure is the rigid axis (its own derivation path)."""
+        return self.plant == "rigid"
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields as plain data; the plant's fields only for a described plant (so the
+        rigid axis's data are as they were)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "description"}
+        if self.is_rigid:
+            del out["plant"], out["plant_digest"]
+        return out
 
     def key(self) -> str:
         """A stable text key of the structure, used for cache file names.
@@ -224,6 +253,8 @@ class Structure:
             parts.append("min" if degs is None else f"{degs[0]}-{degs[1]}")
         if self.settling_rule != "thesis":
             parts.append(self.settling_rule)
+        if not self.is_rigid:
+            parts.append(f"plant-{self.plant}-{self.plant_digest[:12]}")
         return "_".join(parts)
 
 
@@ -267,21 +298,31 @@ class Config:
     def structure(self) -> Structure:
         """The structural choices that key the symbolic derivation.
 
+        A described plant (docs/plants.md) adds its structure's name and the digest of its
+        description (:func:`plant_digest`).
+
         Raises
         ------
         ConfigError
-            The plant is not the rigid axis: its loop design is not derived yet
-            (docs/plants.md).
+            A described plant with ``settling_rule = "thesis"`` (its formulas are for the
+            rigid axis's loops).
         """
-        if not self.plant.is_rigid:
-            from symdesign.config.plant_description import loop_design_unavailable
-            raise ConfigError(loop_design_unavailable(self.plant.structure, "the loop design"))
         d = self.design
+        plant: dict[str, Any] = {}
+        if not self.plant.is_rigid:
+            if d.settling_rule != "exact":
+                raise ConfigError(f"design.settling_rule = {d.settling_rule!r} is not valid for "
+                                  f"plant.structure = {self.plant.structure!r}: the thesis's formulas are "
+                                  "for the rigid axis's loops; use settling_rule = 'exact' (the default)")
+            from symdesign.config.plant_description import plant_digest
+            desc = self.plant.description
+            plant = {"plant": self.plant.structure, "plant_digest": plant_digest(desc),
+                     "description": desc}
         return Structure(
             loop=d.loop, friction=d.friction, method=d.method, controller=d.controller,
             deadbeat_model=d.deadbeat_model, reference=self.reference.kind,
             tracking_degrees=d.tracking_degrees, feedback_degrees=d.feedback_degrees,
-            settling_rule=d.settling_rule,
+            settling_rule=d.settling_rule, **plant,
         )
 
     def numbers(self) -> dict[str, float]:
@@ -305,6 +346,10 @@ class Config:
             out["Pv"] = d.Pv
         if d.Pp is not None and d.loop == "position":
             out["Pp"] = d.Pp
+        if not self.plant.is_rigid:
+            # A described plant: its further parameters and the pole ratio (docs/plants.md).
+            out.update(dict(self.plant.parameter_values or ()))
+            out["pole_ratio"] = d.rho
         return out
 
     def to_dict(self) -> dict[str, Any]:

@@ -44,6 +44,7 @@ __all__ = [
     "OBSERVER_BANDWIDTH_DEFAULT",
     "ADAPTATION_GAIN_DEFAULT",
     "INNER_RATIO_DEFAULT",
+    "POLE_RATIO_DEFAULT",
     "MAX_INNER_RATIO",
     "MAX_DIOPHANTINE_DEGREE",
     "MAX_EXTRA_DEGREE_DEFAULT",
@@ -103,6 +104,9 @@ OBSERVER_BANDWIDTH_DEFAULT = 2000.0
 ADAPTATION_GAIN_DEFAULT = 50.0
 #: Default inner samples per outer sample.
 INNER_RATIO_DEFAULT = 20
+#: ``[design] pole_ratio`` by default: the further placed poles of a described plant sit at
+#: ``5 wn`` (``method = "settling"``).
+POLE_RATIO_DEFAULT = 5.0
 #: The largest inner samples per outer sample (``sample_time / inner_sample_time``): each
 #: simulated outer sample steps the inner loop this many times.
 MAX_INNER_RATIO = 10_000

@@ -27,7 +27,7 @@ import numpy as np
 from symdesign.config import Config
 from symdesign.designs import coprime, settling, tuning
 from symdesign.designs.coprime import COND_LIMIT
-from symdesign.errors import ConfigError, ParameterError
+from symdesign.errors import ConfigError, ParameterError, UnplaceableLoopError
 from symdesign.symbolic.cache import Derivation, derive
 
 __all__ = ["Design", "closed_form_design", "COND_LIMIT"]
@@ -64,6 +64,7 @@ class Design:
     B: list[list[float]] = field(default_factory=list)
     C: list[list[float]] = field(default_factory=list)
     D: list[list[float]] = field(default_factory=list)
+    states: tuple[str, ...] = ()
     _derivation: Derivation | None = field(default=None, repr=False, compare=False)
     _numbers: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
@@ -75,7 +76,10 @@ class Design:
         Computed on first access from the closed forms (exact step samples).
         """
         ts, po = tuning.tf_step_metrics(self._derivation, self._numbers)
-        if self.config.design.loop == "velocity":
+        if self.states:
+            # A described plant: the placed polynomial of any order, by its exact step response.
+            placement_ts, placement_po = settling.placed_step_metrics(self.target)
+        elif self.config.design.loop == "velocity":
             placement_ts, placement_po = float(np.log(1.0 / tuning.BAND) / self.wn), 0.0
         else:
             placement_ts, placement_po = tuning.second_order_step_metrics(self.target[1],
@@ -95,7 +99,7 @@ class Design:
     def to_dict(self) -> dict[str, Any]:
         """Plain, JSON-safe data: the keys of ``symdesign design --json``."""
         d, r = self.config.design, self.config.reference
-        return {
+        out = {
             "loop": d.loop, "friction": d.friction, "method": d.method,
             "settling_rule": d.settling_rule,
             "controller": d.controller, "deadbeat_model": d.deadbeat_model,
@@ -110,6 +114,10 @@ class Design:
             "sylvester_condition": self.sylvester_condition,
             "effort": self.effort,
         }
+        if self.states:
+            # A described plant only: the feedback states of K (the rigid JSON is unchanged).
+            out["states"] = list(self.states)
+        return out
 
     # -- python-control objects
     def tf(self):
@@ -167,6 +175,21 @@ def _extremes(numbers: dict[str, Any]) -> str:
     return ", ".join(f"{k} = {finite[k]:g}" for k in far)
 
 
+def _check_placeable(cfg: Config, der: Derivation, out: dict[str, Any]) -> None:
+    """A described plant's loop model must be controllable at these numbers (else its
+    gains divide by zero): :class:`UnplaceableLoopError` naming the condition."""
+    det = float(np.asarray(out["ctrb_det"], dtype=float))
+    K = np.asarray(_floats(out["K"]))
+    if det != 0.0 and np.isfinite(det) and np.all(np.isfinite(K)):
+        return
+    cond = der.facts["controllability"]["condition"]
+    values = ", ".join(f"{k} = {v:g}" for k, v in cfg.plant.parameters.items())
+    raise UnplaceableLoopError(
+        f"plant.structure = {cfg.plant.structure!r}: the {cfg.design.loop} loop's model (states "
+        f"{', '.join(der.states)}) is not controllable at {values} (controllable iff {cond}), so its "
+        "poles cannot be placed; change the parameters")
+
+
 def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> Design:
     """Evaluate the design of ``cfg`` from its (cached) closed forms, at the configured
     degrees (``[design] peak_command`` and ``peak_force`` are not looked at here).
@@ -191,7 +214,7 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
         raise ConfigError(f"design() takes a Config (from symdesign.load_config or config_from_dict), "
                           f"not {type(cfg).__name__} {str(cfg)[:60]!r}")
     der = derivation or derive(cfg.structure())
-    numbers = settling.design_numbers(cfg)
+    numbers = settling.design_numbers(cfg, der) if not cfg.plant.is_rigid else settling.design_numbers(cfg)
     dsg = cfg.design
     tune = None
     missing = "Pv" not in numbers or (dsg.loop == "position" and "Pp" not in numbers)
@@ -210,6 +233,8 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
         raise ParameterError(f"the parameters give a non-finite design ({exc.__class__.__name__} "
                              f"evaluating the closed forms at {_extremes(numbers)}); give values "
                              "within a few orders of magnitude of the loop's time constants") from None
+    if der.states:
+        _check_placeable(cfg, der, out)
     Np, Dp, Nr, Dr = (_floats(out[k]) for k in ("Np", "Dp", "Nr", "Dr"))
     Tf_num, Tf_den = _floats(out["Tf_num"]), _floats(out["Tf_den"])
     values = Np + Dp + Tf_num + Tf_den + _floats(out["K"])
@@ -233,7 +258,7 @@ def closed_form_design(cfg: Config, *, derivation: Derivation | None = None) -> 
         Np=Np, Dp=Dp, Nr=Nr, Dr=Dr, N1=N1, Q1=Q1, N2=N2, Dc=Dc,
         controllable=bool(np.isfinite(out["ctrb_det"]) and float(out["ctrb_det"]) != 0.0),
         observable=bool(np.isfinite(out["obsv_det"]) and float(out["obsv_det"]) != 0.0),
-        tuning=tune, sylvester_condition=cond, _derivation=der, _numbers=numbers,
+        tuning=tune, sylvester_condition=cond, states=der.states, _derivation=der, _numbers=numbers,
         **{m: [_floats(row) for row in out[m]] for m in ("A", "B", "C", "D")},
     )
     return result

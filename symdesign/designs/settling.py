@@ -45,7 +45,7 @@ from symdesign.errors import ParameterError
 from symdesign.symbolic.numeric import NUMERIC
 
 __all__ = ["BAND", "ITAE_ZETA", "normalized_settling_time", "damping_ratio", "natural_frequency",
-           "design_numbers"]
+           "design_numbers", "placed_step_metrics", "placed_settling_time"]
 
 #: The settling band (2 %), as in :data:`symdesign.designs.tuning.BAND`.
 BAND = 0.02
@@ -157,8 +157,114 @@ def natural_frequency(loop: str, method: str, po: Any, ts: Any) -> Any:
     return float(out) if np.ndim(out) == 0 else out
 
 
-def design_numbers(cfg: Config) -> dict[str, float]:
+def _step_matrices(den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The augmented matrix ``[[A, B], [0, 0]]`` of ``P(0) / P(s)`` in companion form, and
+    the output row over its state ``(x, 1)``: ``y(t) = c expm(M t) e_last``."""
+    n = len(den) - 1
+    M = np.zeros((n + 1, n + 1))
+    M[:n - 1, 1:n] = np.eye(n - 1)
+    M[n - 1, :n] = -den[:0:-1]
+    M[n - 1, n] = 1.0
+    c = np.zeros(n + 1)
+    c[0] = den[-1]
+    return M, c
+
+
+def placed_step_metrics(den: Any, band: float = BAND) -> tuple[float, float]:
+    """The 2 % settling time (s) and the percent overshoot of the unit-DC-gain step response
+    ``P(0) / P(s)`` of the monic polynomial ``den`` (descending ``s``), of any order.
+
+    The response is exact at the points of a grid (``expm`` of the augmented companion
+    matrix, a step apart); the last exit from the band is bracketed on the grid and
+    polished with :func:`scipy.optimize.brentq` on the exact response.  Repeated roots
+    are no special case.
+
+    Raises
+    ------
+    ParameterError
+        ``den`` is not monic with finite coefficients, or has a root with a real part >= 0.
+
+    Examples
+    --------
+    >>> ts, po = placed_step_metrics([1.0, 1.0])          # 1/(s + 1): ln(50)
+    >>> round(ts, 9), po
+    (3.912023005, 0.0)
+    >>> round(placed_step_metrics([1.0, 2 * 0.690107, 1.0])[0], 4)
+    5.9953
+    """
+    from scipy.linalg import expm
+    from scipy.optimize import brentq
+    den = np.asarray(den, dtype=float)
+    if den.ndim != 1 or len(den) < 2 or den[0] != 1.0 or not np.all(np.isfinite(den)):
+        raise ParameterError(f"the placed polynomial {den.tolist()!r} must be monic of degree >= 1 "
+                             "with finite coefficients")
+    poles = np.roots(den)
+    if np.any(poles.real >= 0):
+        raise ParameterError(f"the placed polynomial {den.tolist()!r} has a root with a real part >= 0")
+    M, c = _step_matrices(den)
+    z0 = np.zeros(len(den))
+    z0[-1] = 1.0
+    horizon = 40.0 / float(np.min(-poles.real))
+    samples = 8000
+    for _ in range(8):
+        h = horizon / samples
+        phi = expm(M * h)
+        z, ys = z0, np.empty(samples + 1)
+        for k in range(samples + 1):
+            ys[k] = c @ z
+            z = phi @ z
+        err = ys - 1.0
+        outside = np.nonzero(np.abs(err) > band)[0]
+        if outside.size == 0 or outside[-1] < samples:
+            break
+        horizon *= 2.0
+    overshoot = max(0.0, float(np.max(ys)) - 1.0) * 100.0
+    if outside.size == 0:
+        return 0.0, overshoot
+    k = int(outside[-1])
+    sign = 1.0 if err[k] > 0 else -1.0
+
+    def excess(t: float) -> float:
+        return sign * (float(c @ expm(M * t)[:, -1]) - 1.0) - band
+
+    ts = brentq(excess, k * h, (k + 1) * h, xtol=_XTOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+    return float(ts), overshoot
+
+
+@functools.lru_cache(maxsize=1024)
+def _placed_tau(den: tuple[float, ...], band: float) -> float:
+    return placed_step_metrics(den, band)[0]
+
+
+def placed_settling_time(loop: str, method: str, den: Any, band: float = BAND) -> float:
+    """``tau_P``: the 2 % settling time of the placed polynomial normalized to ``wn = 1``
+    (descending ``den``), so that ``wn = tau_P / Ts`` under the ``exact`` rule.
+
+    For the rigid axis's targets (order 1 of the velocity loop, order 2 of the position
+    loop) it is the closed-form rule of :func:`natural_frequency`; otherwise
+    :func:`placed_step_metrics`.
+
+    Examples
+    --------
+    >>> round(placed_settling_time("velocity", "settling", [1.0, 1.0]), 6)
+    3.912023
+    >>> round(placed_settling_time("velocity", "settling", [1.0, 6.0, 5.0]), 4)  # (s+1)(s+5)
+    4.1307
+    """
+    den = tuple(float(c) for c in den)
+    if loop == "velocity" and len(den) == 2:
+        return math.log(1.0 / band)
+    if loop == "position" and len(den) == 3 and den[2] == 1.0:
+        return float(normalized_settling_time(den[1] / 2.0, band))
+    return _placed_tau(den, band)
+
+
+def design_numbers(cfg: Config, derivation: Any = None) -> dict[str, float]:
     """``cfg.numbers()`` with ``wn_spec`` when the configuration's rule is ``exact``.
+
+    For a described plant (docs/plants.md) ``wn_spec = tau_P / Ts``, ``tau_P`` the
+    normalized placed polynomial's settling time (:func:`placed_settling_time`), read from
+    ``derivation`` (the configuration's, derived when not given) at ``wn_spec = 1``.
 
     Examples
     --------
@@ -170,6 +276,14 @@ def design_numbers(cfg: Config) -> dict[str, float]:
     """
     numbers = cfg.numbers()
     d = cfg.design
+    if not cfg.plant.is_rigid:
+        if derivation is None:
+            from symdesign.symbolic.cache import derive
+            derivation = derive(cfg.structure())
+        unit = derivation.evaluate({**numbers, "wn_spec": 1.0})["target"]
+        tau = placed_settling_time(d.loop, d.method, [float(c) for c in unit])
+        numbers["wn_spec"] = tau / numbers["Ts"]
+        return numbers
     if d.settling_rule == "exact":
         numbers["wn_spec"] = float(natural_frequency(d.loop, d.method, numbers["PO"],
                                                      numbers["Ts"]))

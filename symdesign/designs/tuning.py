@@ -131,6 +131,17 @@ def _grid_search(objective, lo: np.ndarray, hi: np.ndarray, points: int, rounds:
     return best
 
 
+def _velocity_gain(derivation, numbers: dict[str, Any], wn: float) -> float:
+    """``|G(j wn)|``, ``G(s) = e_v (sI - A + B K)^-1 B``: the placed loop from ``w`` to ``v``."""
+    out = derivation.evaluate(numbers)
+    A, B = np.array(out["A"], dtype=float), np.array(out["B"], dtype=float)
+    K = np.array([float(np.asarray(k)) for k in out["K"]])[None, :]
+    C = np.zeros((1, A.shape[0]))
+    C[0, derivation.states.index("v")] = 1.0
+    G = C @ np.linalg.solve(1j * wn * np.eye(A.shape[0]) - A + B @ K, B)
+    return float(abs(G[0, 0]))
+
+
 def choose_gains(derivation, numbers: dict[str, Any], *, loop: str) -> dict[str, Any]:
     """Choose the missing ``Pv`` (and, for the position loop, ``Pp``) by :data:`CRITERION`.
 
@@ -149,6 +160,9 @@ def choose_gains(derivation, numbers: dict[str, Any], *, loop: str) -> dict[str,
     tune = [k for k in (("Pv", "Pp") if loop == "position" else ("Pv",)) if k not in numbers]
     # Natural scales: Pv/J ~ wn^2, and for the position loop Pp Pv/J ~ wn^3.
     scale = {"Pv": J * wn**2, "Pp": wn}
+    if getattr(derivation, "states", ()):
+        # A described plant: Pv crosses the placed loop's gain from w to v over at wn.
+        scale["Pv"] = wn / _velocity_gain(derivation, numbers, wn)
     span = {"Pv": (-4.0, 1.5), "Pp": (-3.0, 1.5)}
 
     def objective(*logs):

@@ -39,7 +39,7 @@ import hashlib
 import json
 import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -412,7 +412,7 @@ class Derivation:
             :func:`symdesign.designs.settling.design_numbers`).
         """
         check_wn_spec(self.structure, numbers)
-        args = [numbers.get(name, np.nan) for name in ARGUMENTS]
+        args = [numbers.get(name, np.nan) for name in self.arguments]
         rnd = None
         if round_digits is not None:
             rnd = functools.partial(_round_array, digits=round_digits)
@@ -433,6 +433,22 @@ class Derivation:
             return self._fns(Np, Dp, Dr)["checks"](Np, Dp, Dr)
 
     @property
+    def arguments(self) -> tuple[str, ...]:
+        """The evaluator's arguments: :data:`ARGUMENTS`, then a described plant's parameters
+        beyond ``J, Fc, Fv`` and ``pole_ratio`` (read from the printed ``loop``)."""
+        if self.structure.is_rigid:
+            return ARGUMENTS
+        head = self._stored["evaluator"].split("\n", 1)[0]
+        inside = head[len("def loop("):head.index(", round_reference")]
+        return tuple(name.strip() for name in inside.split(","))
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        """The feedback states of ``K``, in ``K``'s order (a described plant); ``()`` for the
+        rigid axis."""
+        return tuple(self._stored.get("states", ()))
+
+    @property
     def evaluator_source(self) -> str:
         """The printed numeric evaluator (what a new parameter set runs)."""
         return self._stored["evaluator"]
@@ -445,7 +461,7 @@ class Derivation:
         """
         from symdesign.symbolic.expfuncs import to_elementary
         conv = (lambda e: str(to_elementary(e))) if elementary else str
-        out: dict[str, Any] = {"structure": asdict(self.structure),
+        out: dict[str, Any] = {"structure": self.structure.as_dict(),
                                "definitions": {n: conv(e) for n, e in self.definitions}}
         for key in QUANTITIES:
             out[key] = map_expressions(self.quantity(key), conv)
@@ -492,7 +508,7 @@ def derive(structure: Structure, *, use_disk: bool = True) -> Derivation:
         stored = payload(structure)
         if use_disk:
             write_entry(path, key=key, source=source_hash(), payload=stored,
-                        sympy=sympy_version(), structure=asdict(structure))
+                        sympy=sympy_version(), structure=structure.as_dict())
     d = Derivation(structure=structure, _stored=stored)
     _MEMORY[key] = d
     return d

@@ -143,11 +143,18 @@ def _shared_powers(body: list[str]) -> list[str]:
     return head + [_POWER.sub(lambda m: f"{m.group(1)}_pow{m.group(2)}", line) for line in body]
 
 
-def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any]) -> str:
-    """Python source of ``loop(...)`` and ``outer(...)`` evaluating the closed forms."""
+def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any],
+                      arguments: tuple[str, ...] = ARGUMENTS,
+                      outer_definitions: Definitions | None = None) -> str:
+    """Python source of ``loop(...)`` and ``outer(...)`` evaluating the closed forms.
+
+    ``arguments`` are ``loop``'s (a described plant's parameters follow
+    :data:`ARGUMENTS`); ``outer_definitions``, the named intermediates of a deadbeat
+    program, are printed in ``outer`` and ``checks`` before their results.
+    """
     pr = _Printer()
     code = lambda e: pr.doprint(sp.sympify(e))  # noqa: E731
-    lines = [f"def loop({', '.join(ARGUMENTS)}, round_reference=None):"]
+    lines = [f"def loop({', '.join(arguments)}, round_reference=None):"]
     for sym, expr in defs.items:
         lines.append(f"    {sym.name} = {code(expr)}")
         if sym.name.startswith(("Dr_", "Nr_")):
@@ -178,6 +185,8 @@ def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict
                 lines.append(f"    {name}_{k} = {name}[{k}]")
         polys, dens = _shared_denominators({key: quantities[key] for key in ("N1", "Q1", "N2", "Dc")})
         body = [f"    {sym.name} = {code(den)}" for sym, den in dens]
+        if outer_definitions is not None:
+            body = [f"    {sym.name} = {code(e)}" for sym, e in outer_definitions.items] + body
         body.append("    return {" + ", ".join(
             f"'{key}': {lst(polys[key])}" for key in ("N1", "Q1", "N2", "Dc")) + "}")
         lines.extend(_shared_powers(body))
@@ -190,22 +199,35 @@ def _evaluator_source(defs: Definitions, quantities: dict[str, Any], facts: dict
         for name, v in (("Np", quantities["Np"]), ("Dp", quantities["Dp"]), ("Dr", quantities["Dr"])):
             for k in range(1, len(v)):
                 lines.append(f"    {name}_{k} = {name}[{k}]")
-        lines.extend(_shared_powers(["    return {" + ", ".join(
+        head = ([] if outer_definitions is None else
+                [f"    {sym.name} = {code(e)}" for sym, e in outer_definitions.items])
+        lines.extend(_shared_powers(head + ["    return {" + ", ".join(
             f"'{key}': {code(res[key])}" for key in ("tracking", "feedback")) + "}"]))
     return "\n".join(lines) + "\n"
 
 
-def _store(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any]) -> dict[str, Any]:
+def _store(defs: Definitions, quantities: dict[str, Any], facts: dict[str, Any],
+           extra: dict[str, Any] | None = None) -> dict[str, Any]:
     facts_plain = {
         k: (map_expressions(v, sp.srepr) if not isinstance(v, dict) else
             {kk: (map_expressions(vv, sp.srepr)) for kk, vv in v.items()})
         for k, v in facts.items() if k != "resultants"
     }
+    if extra is None:
+        return {
+            "definitions": [[sym.name, sp.srepr(expr)] for sym, expr in defs.items],
+            "quantities": map_expressions(quantities, sp.srepr),
+            "facts": facts_plain,
+            "evaluator": _evaluator_source(defs, quantities, facts),
+        }
+    # A described plant: its evaluator's arguments and the feedback states of K.
     return {
         "definitions": [[sym.name, sp.srepr(expr)] for sym, expr in defs.items],
         "quantities": map_expressions(quantities, sp.srepr),
         "facts": facts_plain,
-        "evaluator": _evaluator_source(defs, quantities, facts),
+        "evaluator": _evaluator_source(defs, quantities, facts, extra["arguments"],
+                                       extra["outer_definitions"]),
+        "states": list(extra["states"]),
     }
 
 
@@ -223,4 +245,7 @@ def payload(structure: Structure) -> dict[str, Any]:
     >>> sorted(p), p["evaluator"].splitlines()[0][:9]
     (['definitions', 'evaluator', 'facts', 'quantities'], 'def loop(')
     """
+    if not structure.is_rigid:
+        from symdesign.symbolic.plant_loop import derive_plant_loop
+        return _store(*derive_plant_loop(structure))
     return _store(*_derive_exprs(structure))

@@ -44,7 +44,8 @@ import sympy as sp
 from symdesign.symbolic.symbols import PO, Ts, s, wn_spec
 
 __all__ = ["damping_ratio", "natural_frequency", "ITAE_COEFFICIENTS", "ITAE_NORMALIZED_SETTLING",
-           "itae_polynomial", "target_polynomial", "loop_specs", "SETTLING_RULES"]
+           "itae_polynomial", "target_polynomial", "loop_specs", "SETTLING_RULES",
+           "placed_polynomial"]
 
 R = sp.Rational
 
@@ -131,3 +132,31 @@ def loop_specs(loop: str, method: str, rule: str = "thesis"
     if rule == "exact":
         wn = wn_spec
     return zeta, wn, target_polynomial(loop, zeta, wn)
+
+
+def placed_polynomial(loop: str, method: str, order: int, zeta: sp.Expr | None, wn: sp.Expr,
+                      rho: sp.Expr) -> sp.Expr:
+    """The placed polynomial ``eig(A - B K)`` of a described plant's loop of ``order`` states.
+
+    ``method = "itae"``: the ITAE polynomial of ``order`` at ``wn``.  ``"settling"``: the
+    velocity loop ``(s + wn) (s + rho wn)^(order - 1)``, the position loop
+    ``(s^2 + 2 zeta wn s + wn^2) (s + rho wn)^(order - 2)``; the further poles are repeated
+    on purpose.  For the rigid axis's orders (1 and 2) it is :func:`target_polynomial`.
+
+    Examples
+    --------
+    >>> wn, rho = sp.symbols("wn rho", positive=True)
+    >>> sp.factor(placed_polynomial("velocity", "settling", 2, None, wn, rho))
+    (s + wn)*(rho*wn + s)
+    >>> placed_polynomial("position", "settling", 2, sp.Rational(1, 2), wn, rho)
+    s**2 + s*wn + wn**2
+    """
+    if method == "itae":
+        return itae_polynomial(order, wn)
+    if method != "settling":
+        raise ValueError(f"method {method!r} is not 'settling' or 'itae'")
+    if loop == "velocity":
+        return sp.expand((s + wn) * (s + rho * wn) ** (order - 1))
+    if order < 2:
+        raise ValueError(f"a position loop has at least 2 states, not {order}")
+    return sp.expand((s**2 + 2 * zeta * wn * s + wn**2) * (s + rho * wn) ** (order - 2))
