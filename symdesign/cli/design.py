@@ -151,7 +151,7 @@ def _derive_plant(cfg, args) -> int:
         "A": matrix(ss.A), "B": matrix(ss.B), "C": matrix(ss.C), "D": matrix(ss.D),
         "controllability": rank(controllability(ss)),
         "observability": {out: rank(observability(ss.output(out))) for out in ss.outputs},
-        "loop_design": "not available yet for this structure",
+        "loop_design": "symdesign design CONFIG evaluates it (check, generate, simulate: not yet)",
     }
     if args.json:
         print(json.dumps(data, indent=2))
@@ -174,7 +174,7 @@ def _derive_plant(cfg, args) -> int:
     print(f"  controllable iff {c['condition']}   (det = {c['determinant']}, generic rank {c['rank']})")
     for out, o in data["observability"].items():
         print(f"  observable from {out} iff {o['condition']}   (generic rank {o['rank']})")
-    print(f"  loop design: {data['loop_design']} (design, generate and simulate need plant.structure = 'rigid')")
+    print(f"  loop design: {data['loop_design']}")
     return EXIT_OK
 
 

@@ -1,4 +1,5 @@
-"""derive on a described plant prints its linear model; every other command refuses it."""
+"""derive on a described plant prints its linear model, design designs it; the other commands
+refuse it."""
 
 from __future__ import annotations
 
@@ -42,8 +43,7 @@ def test_derive_shows_the_linear_model_and_its_conditions(config, capsys):
     assert "controllable iff Ne(Kt, 0)" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("command", [["design"], ["check"], ["generate", "--out", "x"], ["simulate"],
-                                     ["margins"]])
+@pytest.mark.parametrize("command", [["check"], ["generate", "--out", "x"], ["simulate"], ["margins"]])
 def test_commands_that_need_a_loop_design_refuse_it_in_one_line(config, capsys, command):
     argv = [command[0], config, *command[1:]]
     assert main(argv) == 2

@@ -187,6 +187,8 @@ def _examples():
     for path in sorted(glob.glob("examples/*.toml")):
         if path.endswith("generated.toml"):
             continue
+        if not load_config(path).plant.is_rigid:
+            continue                # a described plant: designed, not simulated yet (docs/plants.md)
         out.append(path)
     return out
 
