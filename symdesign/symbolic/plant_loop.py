@@ -59,12 +59,8 @@ from symdesign.symbolic import deadbeat, reference, specs
 from symdesign.symbolic.definitions import Definitions
 from symdesign.symbolic.expressions import ARGUMENTS
 from symdesign.symbolic.plants.description import parse_description
-from symdesign.symbolic.plants.linearization import (
-    StateSpace,
-    controllability,
-    linearize_system,
-    observability,
-)
+from symdesign.symbolic.plants.linearization import StateSpace, generic_rank, linearize_system
+from symdesign.symbolic.statespace import Rank
 from symdesign.symbolic.symbols import PO, Pp, Pv, T, s, wn_spec
 from symdesign.symbolic.zoh_poles import MAX_ORDER, zoh_poles
 
@@ -165,11 +161,30 @@ def _placement(char: sp.Expr, N: list[sp.Expr], target: sp.Expr, n: int) -> list
     rows = [_coeffs(Nj, n) for Nj in N]
     Mk = sp.Matrix(n, n, lambda i, j: rows[j][i])
     rhs = sp.Matrix(_coeffs(sp.expand(target - char), n))
-    if Mk.det(method="berkowitz") == 0:
+    det = sp.cancel(Mk.det(method="berkowitz"))
+    if det == 0:
         raise ConfigError("the loop's model is not controllable for any parameter values, so its "
                           "poles cannot be placed")
-    sol = Mk.LUsolve(rhs)
-    return [sp.factor(sp.cancel(sp.together(k))) for k in sol]
+    out = []
+    for j in range(n):                               # Cramer's rule: one division each
+        Mj = sp.Matrix(Mk)
+        Mj[:, j] = rhs
+        out.append(sp.cancel(Mj.det(method="berkowitz") / det))
+    return out
+
+
+def _rank(matrix: sp.Matrix) -> Rank:
+    """The rank facts of a square controllability or observability matrix: its determinant
+    (factored), the condition that it does not vanish (a factor the parameters' signs keep
+    from vanishing drops out) and the generic rank."""
+    det = sp.factor(sp.cancel(matrix.det(method="berkowitz")))
+    num, _ = sp.fraction(det)
+    if num == 0:
+        cond: sp.Basic = sp.false
+    else:
+        _, factors = sp.factor_list(num)
+        cond = sp.And(*[sp.Ne(base, 0) for base, _ in factors if not base.is_nonzero])
+    return Rank(matrix=matrix, determinant=det, condition=cond, rank=generic_rank(matrix))
 
 
 def arguments(desc: PlantDescription) -> tuple[str, ...]:
@@ -284,7 +299,9 @@ def derive_plant_loop(st: Structure) -> tuple[Definitions, dict[str, Any], dict[
         polys, res, pdefs = _deadbeat(order, len(Dr) - 1, st, Dr)
         for key, poly in zip(("N1", "Q1", "N2", "Dc"), polys, strict=True):
             quantities[key] = poly
-    ctrb, obsv = controllability(lm), observability(lm)
+    n_ = lm.order
+    ctrb = _rank(sp.Matrix.hstack(*[lm.A ** k * lm.B for k in range(n_)]))
+    obsv = _rank(sp.Matrix.vstack(*[lm.C * lm.A ** k for k in range(n_)]))
     facts = {
         "A": lm.A, "B": lm.B, "C": lm.C, "D": lm.D,
         "controllability": {"matrix": ctrb.matrix, "determinant": ctrb.determinant,

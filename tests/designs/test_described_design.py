@@ -138,10 +138,11 @@ def test_random_parameters_place_and_discretize(derivations, case, scale, rho, g
     _check_design(dsg, CASES[case][4])
 
 
-def test_the_itae_polynomial_of_order_two_is_placed():
-    dsg = closed_form_design(_config("rigid_current-velocity", Pv=0.2, method="itae"))
-    assert dsg.target[1] == pytest.approx(1.4 * dsg.wn, rel=1e-12)
-    _check_design(dsg, ("v", "i"))
+def test_the_itae_polynomial_of_order_three_is_placed():
+    dsg = closed_form_design(_config("rigid_current-position", Pv=0.2, Pp=50.0, method="itae"))
+    assert dsg.target[1:] == pytest.approx([1.75 * dsg.wn, 2.15 * dsg.wn**2, dsg.wn**3], rel=1e-12)
+    assert dsg.zeta is None
+    _check_design(dsg, ("q", "v", "i"))
 
 
 def test_the_loop_takes_the_design_number_of_the_settling_rule():
