@@ -57,9 +57,9 @@ def test_a_parameter_can_be_set_on_the_command_line(tmp_path):
     assert load_config(path, ["plant.k=55"]).plant.parameters["k"] == 55.0
 
 
-def test_a_non_rigid_plant_has_no_loop_design_yet():
-    with pytest.raises(ConfigError, match="not available yet"):
-        cfg(dict(TWO_MASS)).structure()
+def test_a_non_rigid_plant_keys_its_derivation_and_has_no_true_plant_yet():
+    st = cfg(dict(TWO_MASS)).structure()
+    assert st.plant == "two_mass" and st.key().endswith(f"_plant-two_mass-{st.plant_digest[:12]}")
     with pytest.raises(ConfigError, match="not available yet"):
         config_from_dict({"plant": dict(TWO_MASS), "design": {"loop": "position"},
                           "true_plant": {"Fc": 0.2}})
