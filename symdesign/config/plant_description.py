@@ -147,11 +147,11 @@ def plant_digest(desc: PlantDescription) -> str:
 
 
 def loop_design_unavailable(structure: str, what: str = "this command") -> str:
-    """The one-line message for a command that needs a loop design of a non-rigid plant."""
-    return (f"plant.structure = {structure!r}: the loop design for this structure is not available "
-            f"yet, so {what} cannot run on it; 'symdesign derive CONFIG' shows what is derived so "
-            "far (its linear model, controllability and observability); use plant.structure = "
-            "'rigid' (the default) to design, generate and simulate")
+    """The one-line message for a command that is not available for a non-rigid plant yet."""
+    return (f"plant.structure = {structure!r}: {what} is not available yet for this structure; "
+            "'symdesign design CONFIG' designs its loop and 'symdesign "
+            "derive CONFIG' shows its linear model, controllability and observability; use "
+            "plant.structure = 'rigid' (the default) to generate, check and simulate")
 
 
 @functools.cache

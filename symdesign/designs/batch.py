@@ -345,6 +345,10 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
         raise ConfigError("batch designs do not search effort-limited deadbeat degrees "
                           f"(design.peak_command = {dsg.peak_command}, design.peak_force = {dsg.peak_force}); "
                           "remove the limits, or design each parameter set with symdesign.design")
+    if not cfg.plant.is_rigid:
+        # A described plant is designed one parameter set at a time so far (docs/plants.md).
+        from symdesign.config.plant_description import loop_design_unavailable
+        raise ConfigError(loop_design_unavailable(cfg.plant.structure, "batch_design"))
     der = derivation or derive(cfg.structure())
     numbers, evaluated, n = _parameters(cfg, params or {})
     varied = sorted(params or {})

@@ -44,11 +44,11 @@ def test_derive_shows_the_linear_model_and_its_conditions(config, capsys):
 
 
 @pytest.mark.parametrize("command", [["check"], ["generate", "--out", "x"], ["simulate"], ["margins"]])
-def test_commands_that_need_a_loop_design_refuse_it_in_one_line(config, capsys, command):
+def test_commands_not_available_for_it_yet_refuse_it_in_one_line(config, capsys, command):
     argv = [command[0], config, *command[1:]]
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "the loop design for this structure is not available yet" in err
+    assert err.count("\n") == 1 and "is not available yet for this structure" in err
 
 
 def test_a_bad_equation_is_one_line_on_derive(tmp_path, capsys):
@@ -59,3 +59,19 @@ def test_a_bad_equation_is_one_line_on_derive(tmp_path, capsys):
     assert main(["derive", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not linear in the highest derivatives" in err
+
+
+def test_design_prints_and_jsons_the_feedback_states(config, capsys):
+    sets = ["--set", "design.Pv=0.5", "--set", "design.Pp=20", "--set", "design.settling_time=0.2"]
+    assert main(["design", config, "--json", *sets]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["states"] == ["q", "v", "i"] and len(data["K"]) == 3 and len(data["Np"]) == 5
+    assert "margins" not in data
+    assert main(["design", config, *sets]) == 0
+    assert "(on q, v, i)" in capsys.readouterr().out
+
+
+def test_design_refuses_what_a_described_plant_cannot_take_in_one_line(config, one_line_error):
+    one_line_error(main(["design", config, "--set", "design.settling_rule=thesis"]),
+                   "settling_rule = 'exact'")
+    one_line_error(main(["design", config, "--set", "design.pole_ratio=1.0"]), "design.pole_ratio = 1.0")

@@ -176,3 +176,9 @@ def test_the_examples_design_with_tuned_gains(derivations):
         assert dsg.tuning is not None and dsg.achieved["overshoot"] <= 5.0 + 1e-9
         assert dsg.to_dict()["states"] == list(CASES[case][4])
         _check_design(dsg, CASES[case][4])
+
+
+def test_batch_design_refuses_a_described_plant_in_one_line():
+    from symdesign.designs.batch import batch_design
+    with pytest.raises(ConfigError, match="batch_design is not available yet"):
+        batch_design(_config("rigid_current-velocity", Pv=0.2), {"J": [1e-5, 2e-5]})
