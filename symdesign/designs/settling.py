@@ -249,7 +249,7 @@ def placed_settling_time(loop: str, method: str, den: Any, band: float = BAND) -
     >>> round(placed_settling_time("velocity", "settling", [1.0, 1.0]), 6)
     3.912023
     >>> round(placed_settling_time("velocity", "settling", [1.0, 6.0, 5.0]), 4)  # (s+1)(s+5)
-    4.1307
+    4.1352
     """
     den = tuple(float(c) for c in den)
     if loop == "velocity" and len(den) == 2:

@@ -19,7 +19,7 @@ The chain, for the plant's description (:mod:`symdesign.symbolic.plants`) and th
    is one linear system of order ``n``.
 3. **The hierarchical loops** ``u = w - K x``, ``w' = Pv (rv - v)`` (and ``rv = Pp (rp - q)``).
    State feedback keeps the numerators, so ``x_j = N_j / P w`` with ``P`` the placed
-   polynomial, and
+   polynomial, and::
 
        velocity: Tf = Pv N_v / (s P + Pv N_v),
        position: Tf = Pv Pp N_q / (s P + Pv N_v + Pv Pp N_q),
@@ -138,7 +138,7 @@ def loop_polynomials(lm: StateSpace) -> tuple[sp.Expr, list[sp.Expr]]:
     --------
     >>> char, N = loop_polynomials(loop_model(builtin("rigid"), "position", "omit"))
     >>> sp.factor(char), N
-    (s*(J*s + Fv)/J, [1/J, s/J])
+    (s*(Fv + J*s)/J, [1/J, s/J])
     """
     M = s * sp.eye(lm.order) - lm.A
     char = sp.expand(M.det(method="berkowitz"))
