@@ -258,7 +258,10 @@ def _bounds(a: np.ndarray, b: np.ndarray, det: np.ndarray) -> tuple[np.ndarray, 
         den *= _half_power(nb2, da)
         rho = ad / den
         out = 2.0 * np.minimum(_half_power(fro2, n) / ad, np.sqrt(hi / lo) / rho)
-        plain = (lo >= _SAFE_LO) & (hi <= _SAFE_HI) & (ad >= _SAFE_LO ** n) & (ad <= _SAFE_HI ** n)
+        # The determinant's bounds stay floats (1e30 ** 12 overflows: a described plant's
+        # deg Np = 6): beyond 10 the log path takes more rows, which is only slower.
+        m = min(n, 10)
+        plain = (lo >= _SAFE_LO) & (hi <= _SAFE_HI) & (ad >= _SAFE_LO ** m) & (ad <= _SAFE_HI ** m)
         if not plain.all():
             logdet = np.log(ad)
             log_fro = 0.5 * n * np.log(fro2)

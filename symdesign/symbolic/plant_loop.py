@@ -65,7 +65,7 @@ from symdesign.symbolic.symbols import PO, Pp, Pv, T, s, wn_spec
 from symdesign.symbolic.zoh_poles import MAX_ORDER, zoh_poles
 
 __all__ = ["POLE_RATIO", "MAX_STATES", "loop_model", "position_states", "arguments",
-           "loop_polynomials", "derive_plant_loop"]
+           "loop_polynomials", "placement_matrix", "derive_plant_loop"]
 
 #: The symbol of ``[design] pole_ratio`` in the closed forms (the evaluator's last argument).
 POLE_RATIO = sp.Symbol("pole_ratio", positive=True)
@@ -156,28 +156,51 @@ def _coeffs(poly: sp.Expr, n: int) -> list[sp.Expr]:
     return [p.coeff_monomial(s**i) for i in range(n)]
 
 
-def _placement(char: sp.Expr, N: list[sp.Expr], target: sp.Expr, n: int) -> list[sp.Expr]:
-    """``K`` with ``char + sum K_j N_j = target``: one linear system in ``K``."""
+def _cleared(values: list[sp.Expr]) -> tuple[list[sp.Expr], sp.Expr]:
+    """``values`` times their common denominator (polynomials), and that denominator."""
+    fracs = [sp.fraction(sp.cancel(sp.together(v))) for v in values]
+    den = sp.lcm_list([d for _, d in fracs]) if fracs else sp.S.One
+    return [sp.expand(n * sp.cancel(den / d)) for n, d in fracs], den
+
+
+def placement_matrix(char: sp.Expr, N: list[sp.Expr], target: sp.Expr, n: int
+                     ) -> tuple[sp.Matrix, sp.Matrix]:
+    """``(M, r)`` with ``M K = r`` the placement's coefficient equations: ``M[i, j]`` the
+    coefficient of ``s^i`` in ``N_j``, ``r_i`` that of ``target - det(sI - A)``.
+
+    ``det M = (-1)^(n (n - 1) / 2) det [B, AB, ..., A^(n-1) B]``: ``N(s) = adj(sI - A) B``
+    is the controllability matrix times a Hankel matrix of the characteristic
+    polynomial's coefficients with ones on its anti-diagonal.
+    """
     rows = [_coeffs(Nj, n) for Nj in N]
-    Mk = sp.Matrix(n, n, lambda i, j: rows[j][i])
-    rhs = sp.Matrix(_coeffs(sp.expand(target - char), n))
-    det = sp.cancel(Mk.det(method="berkowitz"))
+    M = sp.Matrix(n, n, lambda i, j: rows[j][i])
+    return M, sp.Matrix(_coeffs(sp.expand(target - char), n))
+
+
+def _placement(char: sp.Expr, N: list[sp.Expr], target: sp.Expr, n: int) -> list[sp.Expr]:
+    """``K`` with ``char + sum K_j N_j = target``: one linear system in ``K``, solved by
+    Cramer's rule on the system with its denominators cleared (polynomial determinants)."""
+    M, rhs = placement_matrix(char, N, target, n)
+    cols = [_cleared(list(M.col(j))) for j in range(n)]
+    Mp = sp.Matrix.hstack(*[sp.Matrix(c) for c, _ in cols])
+    rp, r = _cleared(list(rhs))
+    det = sp.expand(Mp.det(method="berkowitz"))
     if det == 0:
         raise ConfigError("the loop's model is not controllable for any parameter values, so its "
                           "poles cannot be placed")
     out = []
-    for j in range(n):                               # Cramer's rule: one division each
-        Mj = sp.Matrix(Mk)
-        Mj[:, j] = rhs
-        out.append(sp.cancel(Mj.det(method="berkowitz") / det))
+    for j in range(n):
+        Mj = sp.Matrix(Mp)
+        Mj[:, j] = sp.Matrix(rp)
+        out.append(sp.cancel(sp.expand(Mj.det(method="berkowitz")) * cols[j][1] / (r * det)))
     return out
 
 
-def _rank(matrix: sp.Matrix) -> Rank:
+def _rank(matrix: sp.Matrix, det: sp.Expr | None = None) -> Rank:
     """The rank facts of a square controllability or observability matrix: its determinant
-    (factored), the condition that it does not vanish (a factor the parameters' signs keep
-    from vanishing drops out) and the generic rank."""
-    det = sp.factor(sp.cancel(matrix.det(method="berkowitz")))
+    (factored; ``det`` when known), the condition that it does not vanish (a factor the
+    parameters' signs keep from vanishing drops out) and the generic rank."""
+    det = sp.factor(sp.cancel(matrix.det(method="berkowitz") if det is None else det))
     num, _ = sp.fraction(det)
     if num == 0:
         cond: sp.Basic = sp.false
@@ -300,7 +323,10 @@ def derive_plant_loop(st: Structure) -> tuple[Definitions, dict[str, Any], dict[
         for key, poly in zip(("N1", "Q1", "N2", "Dc"), polys, strict=True):
             quantities[key] = poly
     n_ = lm.order
-    ctrb = _rank(sp.Matrix.hstack(*[lm.A ** k * lm.B for k in range(n_)]))
+    # det of the controllability matrix from the placement's (placement_matrix): far cheaper.
+    sign = -1 if (n_ * (n_ - 1) // 2) % 2 else 1
+    ctrb = _rank(sp.Matrix.hstack(*[lm.A ** k * lm.B for k in range(n_)]),
+                 sign * placement_matrix(char, N, target, n_)[0].det(method="berkowitz"))
     obsv = _rank(sp.Matrix.vstack(*[lm.C * lm.A ** k for k in range(n_)]))
     facts = {
         "A": lm.A, "B": lm.B, "C": lm.C, "D": lm.D,

@@ -48,7 +48,7 @@ def test_commands_not_available_for_it_yet_refuse_it_in_one_line(config, capsys,
     argv = [command[0], config, *command[1:]]
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "is not available yet for this structure" in err
+    assert err.count("\n") == 1 and "is not available yet for this structure (its loop design is)" in err
 
 
 def test_a_bad_equation_is_one_line_on_derive(tmp_path, capsys):

@@ -180,5 +180,5 @@ def test_the_examples_design_with_tuned_gains(derivations):
 
 def test_batch_design_refuses_a_described_plant_in_one_line():
     from symdesign.designs.batch import batch_design
-    with pytest.raises(ConfigError, match="batch_design is not available yet"):
+    with pytest.raises(ConfigError, match="batch_design cannot run on it"):
         batch_design(_config("rigid_current-velocity", Pv=0.2), {"J": [1e-5, 2e-5]})

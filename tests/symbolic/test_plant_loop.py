@@ -16,6 +16,7 @@ from symdesign.symbolic.plant_loop import (
     arguments,
     loop_model,
     loop_polynomials,
+    placement_matrix,
 )
 from symdesign.symbolic.symbols import s, wn_spec
 
@@ -94,3 +95,15 @@ def test_the_loops_that_cannot_be_designed_are_named():
 def test_the_evaluator_takes_the_plants_parameters_after_the_rigid_arguments():
     from symdesign.symbolic.expressions import ARGUMENTS
     assert arguments(builtin("two_mass")) == (*ARGUMENTS, "J_l", "k", "c", "Fv_l", "pole_ratio")
+
+
+@pytest.mark.parametrize("name, loop", [("two_mass", "position"), ("rigid_current", "velocity"),
+                                        ("rigid_current", "position")])
+def test_the_placement_matrix_gives_the_controllability_determinant(name, loop):
+    lm = loop_model(builtin(name), loop, "tanh")
+    n = lm.order
+    char, N = loop_polynomials(lm)
+    M, _ = placement_matrix(char, N, s**n, n)
+    ctrb = sp.Matrix.hstack(*[lm.A ** k * lm.B for k in range(n)])
+    sign = (-1) ** (n * (n - 1) // 2)
+    assert sp.cancel(sign * M.det(method="berkowitz") - ctrb.det(method="berkowitz")) == 0
