@@ -182,3 +182,20 @@ def test_batch_design_refuses_a_described_plant_in_one_line():
     from symdesign.designs.batch import batch_design
     with pytest.raises(ConfigError, match="batch_design cannot run on it"):
         batch_design(_config("rigid_current-velocity", Pv=0.2), {"J": [1e-5, 2e-5]})
+
+
+def test_the_viscous_deadbeat_model_forms_tf_with_the_omit_model_and_the_same_gains():
+    viscous = closed_form_design(_config("rigid_current-position", Pv=0.2, Pp=50.0,
+                                         deadbeat_model="viscous"))
+    omit = closed_form_design(_config("rigid_current-position", Pv=0.2, Pp=50.0, friction="omit"))
+    A0, B = np.array(omit.A), np.array(viscous.B)
+    assert not np.allclose(A0, viscous.A)                       # tanh's damping is left out
+    K = np.array(viscous.K)[None, :]
+    Acl = np.zeros((4, 4))
+    Acl[:3, :3] = A0 - B @ K
+    Acl[:3, 3] = B[:, 0]
+    Acl[3, 1], Acl[3, 0] = -viscous.Pv, -viscous.Pv * viscous.Pp
+    assert np.allclose(np.poly(Acl), viscous.Tf_den, rtol=1e-9, atol=0)
+    assert abs(viscous.Tf_num[-1] / viscous.Tf_den[-1] - 1.0) < 1e-12
+    numd, dend, _ = scipy.signal.cont2discrete((viscous.Tf_num, viscous.Tf_den), viscous.T, method="zoh")
+    assert np.allclose(viscous.Dp, dend, rtol=1e-7, atol=1e-12)
