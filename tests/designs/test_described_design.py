@@ -199,3 +199,17 @@ def test_the_viscous_deadbeat_model_forms_tf_with_the_omit_model_and_the_same_ga
     assert abs(viscous.Tf_num[-1] / viscous.Tf_den[-1] - 1.0) < 1e-12
     numd, dend, _ = scipy.signal.cont2discrete((viscous.Tf_num, viscous.Tf_den), viscous.T, method="zoh")
     assert np.allclose(viscous.Dp, dend, rtol=1e-7, atol=1e-12)
+
+
+def test_the_rigid_axis_written_as_a_description_designs_as_the_rigid_axis():
+    rigid = {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176}
+    custom = {**rigid, "equations": ["diff(q, t) = v", "J*diff(q, t, 2) = u - Fv*v - friction(v)"],
+              "states": ["q", "v"], "input": "u", "outputs": ["q", "v"]}
+    design = {"loop": "velocity", "friction": "tanh", "Pv": 50.975, "settling_time": 0.01}
+    a = closed_form_design(config_from_dict({"plant": rigid, "design": design}))
+    b = closed_form_design(config_from_dict({"plant": custom, "design": design}))
+    assert a.states == () and b.states == ("v",)
+    assert b.wn == pytest.approx(a.wn, rel=1e-15)
+    for key in ("K", "target", "Tf_num", "Tf_den", "Np", "Dp", "N1", "Q1", "N2", "Dc"):
+        assert np.allclose(getattr(b, key), getattr(a, key), rtol=1e-10, atol=0), key
+    assert "states" not in a.to_dict() and b.to_dict()["states"] == ["v"]
