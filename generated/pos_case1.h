@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 1a727164f493802725b9999c77a57241aa4a8c671d2830fe857ac1986909b534.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: fdbc9afe4373a3afd3574cd2f416498e2841f196b9dd559ecd627ba1f6ce7bcc.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 2f01e8c3b8098c2d0b3a62923fa69f6ce02360c11c60514dd6bfb5c4bcf5ba1d.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 87a9594035f5bdf0f85152910d89b80465f2374c10d6268dc807ebe010db7720.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 48b18c2058cbecb6af5ecf3a47378345486284c0f3ba1a45130138d41f08dc73.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: d2ed8256a8b5e471be0ed1da2b819ae857699f83e8a96ce275856be76fad6e97.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

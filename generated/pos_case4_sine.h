@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: f5faebbb30bc91220195031269297c8b774b001e4fd8b11fe81ebd50b323f478.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 718b1346c53e0af180c1472200d4b2d8dda6ce9fd548d16959263e902c90c89a.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

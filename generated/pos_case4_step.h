@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 35e856e7e8bf2af2789f45c4ecdb28e2bc21274d022d86686154957184b210f0.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 450e8ec53356650862cebec5cbeaf980658e56ffe2375101ff63a6df8aa24afb.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 35e856e7e8bf2af2789f45c4ecdb28e2bc21274d022d86686154957184b210f0.
+Derivation hash: f30bdb902e0ed9da; spec hash: 450e8ec53356650862cebec5cbeaf980658e56ffe2375101ff63a6df8aa24afb.
 
 Design parameters::
 

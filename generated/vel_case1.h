@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 747085ad70743390b3ac59912f615eb6e9e6e6999fbb001c8e3d0a57af51cd1c.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: f28f058a82bcd69d11e07953d45847c4571269b877f66de8ea666242bf18d9cd.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 747085ad70743390b3ac59912f615eb6e9e6e6999fbb001c8e3d0a57af51cd1c.
+Derivation hash: f30bdb902e0ed9da; spec hash: f28f058a82bcd69d11e07953d45847c4571269b877f66de8ea666242bf18d9cd.
 
 Design parameters::
 

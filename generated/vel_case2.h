@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 7a76a30a4b74f559914f88c4e913224ef81d2b67fa5c040f29360664cc2022e3.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 8bf479fae3dabdbdacb02c1c872feed7f565c724f3dae60f89a64b46add6fb1a.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

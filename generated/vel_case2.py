@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 7a76a30a4b74f559914f88c4e913224ef81d2b67fa5c040f29360664cc2022e3.
+Derivation hash: f30bdb902e0ed9da; spec hash: 8bf479fae3dabdbdacb02c1c872feed7f565c724f3dae60f89a64b46add6fb1a.
 
 Design parameters::
 

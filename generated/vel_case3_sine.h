@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 85bbad8c2931c271c06e381455a1f20e06cfd6ebdcc4616038cac0584c2cc5ab.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 81c3db80fb8f0a843a821cc1108fb67f2b1ff6c2ebc222d977b3563fdebe3d66.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

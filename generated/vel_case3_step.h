@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 24af133000e5b25425d536d5d862d39a6d2882d9af10cc2c770914c54acb2eef.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 65099b05b03b03cde3a2f683c3a1278dc9d05d0e1fae0f8d613a4e171f203c65.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 24af133000e5b25425d536d5d862d39a6d2882d9af10cc2c770914c54acb2eef.
+Derivation hash: f30bdb902e0ed9da; spec hash: 65099b05b03b03cde3a2f683c3a1278dc9d05d0e1fae0f8d613a4e171f203c65.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: ca8684de23378f14f884cfc16fd22c3860bb6b664b82bbe63bcdb58bbd7eaebd.
+ * Derivation hash: f30bdb902e0ed9da; spec hash: 5d70fe50cb98e18a6b3e82e59b2550fab0b25b0bd2df12a6b06ada6143587d0d.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
