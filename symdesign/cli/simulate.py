@@ -144,14 +144,13 @@ def _write_trace(path: str, tr, cfg=None, *, every: str = "outer") -> None:
     import io
 
     from symdesign.fileio import write_text
-    from symdesign.sim.trajectory import TRACE_HEADER
     buf = io.StringIO()
     if cfg is not None and cfg.true_plant is not None:
         # A comment line before the header: which true plant ran (only with [true_plant]).
         buf.write("# true_plant: " + " ".join(f"{k}={v}" for k, v in true_plant_of(cfg).items())
                   + "\n")
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(TRACE_HEADER)
+    w.writerow(tr.trace_header)
     rows = tr.trace_rows() if every == "outer" else tr.inner_trace_rows(cfg.design.inner_ratio)
     for row in rows:
         w.writerow([repr(x) for x in row])

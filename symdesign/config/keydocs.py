@@ -134,7 +134,9 @@ KEY_DOCS: dict[str, dict[str, str]] = {
 }
 KEY_DOCS["true_plant"] = {key: "overrides [plant] " + key + " in the simulations"
                           for key in KEY_DOCS["plant"]}
-KEY_DOCS["true_plant"].update({key: "not available yet: the simulated plant is the rigid axis"
+KEY_DOCS["true_plant"].update({key: "the simulated plant's " + key + " (docs/plants.md), with its "
+                               "parameters as further keys, exactly as in [plant]; absent: "
+                               "[plant]'s structure and parameters"
                                for key in ("structure", *DESCRIPTION_KEYS)})
 
 #: The words a word-valued key may take, by ``table.key``.

@@ -32,7 +32,6 @@ from symdesign.config.plant_description import (
     STRUCTURES,
     builtin,
     description_from_data,
-    loop_design_unavailable,
     parameter_values,
 )
 from symdesign.config.schema import (
@@ -190,7 +189,9 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
     raw = {name: dict(data.get(name, {})) for name in TABLES}
     for name, values in raw.items():
         # A plant's structure adds its parameters to the keys of [plant] (docs/plants.md).
-        parameters = _structure_parameters(values) if name == "plant" else ()
+        parameters = (_structure_parameters(values) if name == "plant" else
+                      _structure_parameters(_true_structure(raw["plant"], values))
+                      if name == "true_plant" else ())
         for key in values:
             if key not in VALID_KEYS[name] and key not in parameters:
                 raise ConfigError(f"unknown key {name}.{key}; valid keys of [{name}] are "
@@ -205,8 +206,6 @@ def config_from_dict(data: Mapping[str, Any]) -> Config:
     limits = _limits(raw["limits"])
     compensation = _compensation(raw["compensation"], design)
     codegen = _codegen(raw["codegen"])
-    if "true_plant" in data and not plant.is_rigid:
-        raise ConfigError(loop_design_unavailable(plant.structure, "a [true_plant] simulation"))
     true_plant = _true_plant(raw["plant"], raw["true_plant"]) if "true_plant" in data else None
     return Config(plant=plant, design=design, reference=reference, limits=limits,
                   compensation=compensation, codegen=codegen, true_plant=true_plant)
@@ -220,16 +219,23 @@ def _true_plant(plant: dict[str, Any], values: dict[str, Any]) -> Plant:
     that model does not use, such as the design model's ``sigma0``, is not inherited).
     Errors name ``true_plant.KEY``.
     """
-    for key in ("structure", *DESCRIPTION_KEYS):
-        if key in values:
-            raise ConfigError(f"true_plant.{key} is not available yet: the simulated plant is the "
-                              "rigid axis of [plant] (docs/plants.md); leave it out")
     model = values.get("model", plant.get("model", "coulomb"))
     uses = PLANT_MODEL_KEYS.get(model, ()) if isinstance(model, str) else ()
     merged = {k: v for k, v in plant.items() if k in ("J", "Fc", "Fv") or k in uses}
-    merged.update(values)
+    merged.update(_true_structure(plant, values))
     merged["model"] = model
     return _plant(merged, None, table="true_plant")
+
+
+def _true_structure(plant: Mapping[str, Any], values: Mapping[str, Any]) -> dict[str, Any]:
+    """``[true_plant]``'s structure keys and values: its own when it names a ``structure``
+    (or gives ``equations``), with that structure's parameters as further keys, exactly as
+    in ``[plant]``; else ``[plant]``'s structure and parameters, overridden by its keys."""
+    if "structure" in values or "equations" in values:
+        return dict(values)
+    inherited = {k: v for k, v in plant.items()
+                 if k in ("structure", *DESCRIPTION_KEYS) or k in _structure_parameters(plant)}
+    return {**inherited, **values}
 
 
 def _plant(values: dict[str, Any], friction: Any = None, *, table: str = "plant") -> Plant:

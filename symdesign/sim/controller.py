@@ -1,6 +1,7 @@
 """The ``Controller`` protocol: what the simulator drives, and all it reads of a controller.
 
-A controller is three methods and seven facts.  Every generated Python controller
+A controller is three methods and seven facts (and an optional eighth, ``states``).  Every
+generated Python controller
 (:mod:`symdesign.codegen`, ``generated/NAME.py``) has them as class attributes, and its C
 header ``generated/NAME.h`` states the same facts as macros (``NAME_LOOP``, ``NAME_T``,
 ``NAME_TI``, ``NAME_INNER_RATIO``, ``NAME_K_0`` ..., ``NAME_PV``, ``NAME_PP``); the PID
@@ -9,7 +10,10 @@ baselines (:class:`symdesign.designs.pid.PIDController`) and the numeric twin's 
 
 The simulator (:func:`symdesign.sim.exact.simulate`) calls ``reset()`` once, then
 ``outer_step(r, y)`` every ``T`` and, with the digital inner loop, ``inner_step(c, q, v)``
-``inner_ratio`` times per outer sample.  With the continuous inner loop of the thesis
+``inner_ratio`` times per outer sample.  A controller that states ``states`` (a tuple of
+state names) is called ``inner_step(c, *x)`` with the true plant's states of those names
+instead (:func:`measured_states`), and its ``K`` is a row over them (:meth:`Gains.of`);
+a controller without it is the rigid axis's, ``inner_step(c, q, v)``.  With the continuous inner loop of the thesis
 it integrates ``w' = Pv (rv - v)``, ``u = w - K v [- K2 q]``
 (:class:`~symdesign.designs.inner_loop.InnerLoop`) with the controller's ``K``, ``Pv``
 and ``Pp`` instead (:meth:`Gains.of`).  It takes the loop kind and the rates from the
@@ -42,10 +46,13 @@ from typing import Any, Protocol, runtime_checkable
 from symdesign.config import Config
 from symdesign.sim.scenario import SimulationError
 
-__all__ = ["Controller", "Gains", "check_controller", "PROTOCOL_ATTRIBUTES"]
+__all__ = ["Controller", "Gains", "check_controller", "measured_states", "feedback_states",
+           "PROTOCOL_ATTRIBUTES", "RIGID_STATES"]
 
 #: The facts a controller states, besides its three methods.
 PROTOCOL_ATTRIBUTES = ("loop", "T", "Ti", "inner_ratio", "K", "Pv", "Pp")
+#: What ``inner_step`` measures after ``c`` when a controller states no ``states``.
+RIGID_STATES = ("q", "v")
 
 
 @runtime_checkable
@@ -72,6 +79,10 @@ class Controller(Protocol):
         when the controller has no such loop.
     Pp : float or None
         The position loop's gain, ``rv = Pp (c - q)``; ``None`` in the velocity loop.
+    states : tuple of str, optional
+        The measured states ``inner_step`` takes after ``c``, and those ``K`` is a row
+        over, in order (a design of a described plant: ``("q", "v", "q_l", "v_l")``).
+        Absent: ``inner_step(c, q, v)``, and ``K`` on ``v`` (and ``q``) as above.
 
     Methods
     -------
@@ -109,17 +120,19 @@ class Controller(Protocol):
 @dataclass(frozen=True)
 class Gains:
     """The gains a continuous inner loop uses: ``K`` (``[K]`` or ``[K1, K2]``), ``Pv`` and
-    ``Pp`` (position loop).
+    ``Pp`` (position loop), and the states ``K`` is a row over (``()``: the rigid axis's,
+    ``v`` and then ``q``; :func:`feedback_states`).
 
     Examples
     --------
     >>> Gains(K=(0.3,), Pv=50.0)
-    Gains(K=(0.3,), Pv=50.0, Pp=None)
+    Gains(K=(0.3,), Pv=50.0, Pp=None, states=())
     """
 
     K: tuple[float, ...]
     Pv: float
     Pp: float | None = None
+    states: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, controller: Controller) -> Gains:
@@ -140,8 +153,46 @@ class Gains:
             raise SimulationError("the controller has no continuous inner loop (its Pv is None); "
                                   "simulate it with the digital inner loop, or pass gains=")
         Pp = controller.Pp
+        states = getattr(controller, "states", None)
         return cls(K=tuple(float(k) for k in controller.K), Pv=float(controller.Pv),
-                   Pp=None if Pp is None else float(Pp))
+                   Pp=None if Pp is None else float(Pp),
+                   states=() if states is None else tuple(str(s) for s in states))
+
+
+def measured_states(controller: Any) -> tuple[str, ...]:
+    """The states ``inner_step`` takes after ``c``: the controller's ``states``, or
+    :data:`RIGID_STATES` when it states none.
+
+    Examples
+    --------
+    >>> class TwoMass:
+    ...     states = ("q", "v", "q_l", "v_l")
+    >>> measured_states(TwoMass()), measured_states(object())
+    (('q', 'v', 'q_l', 'v_l'), ('q', 'v'))
+    """
+    states = getattr(controller, "states", None)
+    return RIGID_STATES if states is None else tuple(str(s) for s in states)
+
+
+def feedback_states(gains: Gains, loop: str) -> tuple[str, ...]:
+    """The states ``gains.K`` is a row over: ``gains.states``, or the rigid axis's ``("v",)``
+    (velocity loop) and ``("v", "q")`` (position loop).
+
+    Raises
+    ------
+    SimulationError
+        ``K`` and the states differ in length.
+
+    Examples
+    --------
+    >>> feedback_states(Gains(K=(1.5, 532.0), Pv=50.0, Pp=1500.0), "position")
+    ('v', 'q')
+    """
+    states = gains.states or (("v",) if loop == "velocity" else ("v", "q"))
+    if len(states) != len(gains.K):
+        raise SimulationError(f"the inner loop's K has {len(gains.K)} gains but its states are "
+                              f"{', '.join(states)}; give one gain per state")
+    return states
 
 
 def check_controller(controller: Any, cfg: Config) -> None:
@@ -176,3 +227,10 @@ def check_controller(controller: Any, cfg: Config) -> None:
         if have != want:
             raise SimulationError(f"the controller's {what} = {have!r} but the configuration's is "
                                   f"{want!r}; simulate a controller made for this configuration")
+    if getattr(controller, "states", None) is not None:
+        have = cfg.plant.description.states
+        missing = [s for s in measured_states(controller) if s not in have]
+        if missing:
+            raise SimulationError(f"the controller measures {', '.join(missing)} but the simulated "
+                                  f"plant's states are {', '.join(have)}; simulate it on a plant "
+                                  "with those states")

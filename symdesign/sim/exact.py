@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from symdesign.config import Config
-from symdesign.sim.controller import Controller, Gains, check_controller
+from symdesign.sim.controller import RIGID_STATES, Controller, Gains, check_controller, measured_states
 from symdesign.sim.dense import ModeSet, Run, dense_trajectory, disturbance_row
 from symdesign.sim.sampling import (
     C,
@@ -93,7 +93,10 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
     ``[true_plant]`` when the configuration has one (the controller is designed on
     ``[plant]``).  Its friction law (``model``) ``"coulomb"`` is simulated here, exactly
     (:func:`simulate_coulomb`); Stribeck, Dahl and LuGre by
-    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.
+    :func:`symdesign.sim.ode.simulate_dynamic`, with the same result type.  A plant
+    described as data (``[true_plant] structure = "two_mass"``, say), or a controller whose
+    ``states`` are not ``("q", "v")``, is simulated by
+    :func:`symdesign.sim.described.simulate_described` (Coulomb friction at every site).
 
     Parameters
     ----------
@@ -121,6 +124,11 @@ def simulate(cfg: Config, controller: Controller, scenario: Scenario | None = No
     scenario = Scenario() if scenario is None else scenario
     cfg = cfg.simulated()                      # [plant] overridden by [true_plant]
     check_work(cfg.design.sample_time, cfg.design.inner_ratio, scenario.duration)
+    if not cfg.plant.is_rigid or measured_states(controller) != RIGID_STATES:
+        # A plant described as data, or a controller measuring other states: stick-slip at
+        # every friction site (symdesign.sim.described).
+        from symdesign.sim.described import simulate_described
+        return simulate_described(cfg, controller, scenario, gains=gains)
     if cfg.plant.friction_law != "coulomb":    # Stribeck, Dahl, LuGre: nonlinear ODE path
         from symdesign.sim.ode import simulate_dynamic  # scipy.integrate only when needed
         return simulate_dynamic(cfg, controller, scenario, gains=gains)

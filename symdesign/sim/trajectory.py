@@ -8,6 +8,11 @@ hold one row per outer sample ``kT``: ``yk`` the sampled output, ``ck`` the comm
 held over the following interval, ``uk`` the motor force at ``kT``.
 
 Friction modes: ``+1`` slipping forward, ``-1`` slipping backward, ``0`` sticking.
+
+A plant described as data (docs/plants.md) has states beyond ``q`` and ``v``: their
+dense and sampled series are in :attr:`Trajectory.states` and :attr:`Trajectory.statesk`
+(by name, empty for the rigid axis), and the mode of each friction site in
+:attr:`Trajectory.site_modes`; the trace adds them as columns after :data:`TRACE_HEADER`.
 """
 
 from __future__ import annotations
@@ -51,6 +56,17 @@ class Trajectory:
     vk: np.ndarray
     events: list[tuple[float, int, int]] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
+    #: The plant's states beyond ``q`` and ``v``, dense (on ``t``), by name.
+    states: dict[str, np.ndarray] = field(default_factory=dict)
+    #: The same at each sample ``kT``.
+    statesk: dict[str, np.ndarray] = field(default_factory=dict)
+    #: The friction mode of each friction site (dense, on ``t``), by its state's name.
+    site_modes: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def trace_header(self) -> tuple[str, ...]:
+        """The trace's columns: :data:`TRACE_HEADER`, then the plant's further states."""
+        return TRACE_HEADER + tuple(self.statesk)
 
     @property
     def error(self) -> np.ndarray:
@@ -58,8 +74,9 @@ class Trajectory:
         return self.r - self.y
 
     def trace_rows(self) -> list[tuple[float, ...]]:
-        """Rows ``t, r, y, c, u, q, v`` at each sample ``kT``."""
-        cols = (self.tk, self.rk, self.yk, self.ck, self.uk, self.qk, self.vk)
+        """Rows ``t, r, y, c, u, q, v`` (and the further states) at each sample ``kT``."""
+        cols = (self.tk, self.rk, self.yk, self.ck, self.uk, self.qk, self.vk,
+                *self.statesk.values())
         return [tuple(float(c[i]) for c in cols) for i in range(len(self.tk))]
 
     def inner_trace_rows(self, inner_ratio: int) -> list[tuple[float, ...]]:
@@ -78,6 +95,7 @@ class Trajectory:
         mid = np.minimum(tj + 0.999 * Ti, float(self.t[-1]))
         idx = np.clip(np.searchsorted(self.t, mid, side="right") - 1, 0, len(self.t) - 1)
         cols = (tj, np.interp(tj, self.t, self.r), np.interp(tj, self.t, self.y), self.c[idx],
-                self.u[idx], np.interp(tj, self.t, self.q), np.interp(tj, self.t, self.v))
+                self.u[idx], np.interp(tj, self.t, self.q), np.interp(tj, self.t, self.v),
+                *(np.interp(tj, self.t, x) for x in self.states.values()))
         return [tuple(float(c[i]) for c in cols) for i in range(n)]
 

@@ -60,12 +60,6 @@ def test_a_parameter_can_be_set_on_the_command_line(tmp_path):
 def test_a_non_rigid_plant_has_no_loop_design_yet():
     with pytest.raises(ConfigError, match="not available yet"):
         cfg(dict(TWO_MASS)).structure()
-    with pytest.raises(ConfigError, match="not available yet"):
-        config_from_dict({"plant": dict(TWO_MASS), "design": {"loop": "position"},
-                          "true_plant": {"Fc": 0.2}})
-    with pytest.raises(ConfigError, match="true_plant.structure is not available yet"):
-        config_from_dict({"plant": dict(RIGID), "design": {"loop": "position"},
-                          "true_plant": {"structure": "two_mass"}})
 
 
 @pytest.mark.parametrize("change, error, match", [

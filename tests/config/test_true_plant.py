@@ -72,3 +72,38 @@ def test_the_generated_controller_ignores_the_true_plant():
     cfg = replace(base, true_plant=replace(base.plant, Fc=0.1))
     assert (render_files(controller_spec(design(cfg), name="v"))
             == render_files(controller_spec(design(base), name="v")))
+
+
+TWO_MASS = {"structure": "two_mass", "J_l": 0.0069, "k": 40.0, "c": 0.01, "Fv_l": 0.0}
+
+
+def test_true_plant_names_a_structure_with_its_parameters():
+    cfg = cfg_with(dict(TWO_MASS))
+    sim = cfg.simulated_plant
+    assert cfg.plant.is_rigid and sim.structure == "two_mass" and not sim.is_rigid
+    assert sim.parameters == {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176, "J_l": 0.0069, "k": 40.0,
+                              "c": 0.01, "Fv_l": 0.0}
+    assert config_from_dict(cfg.to_dict()) == cfg
+    assert cfg.numbers() == config_from_dict(BASE).numbers()      # the design is [plant]'s
+
+
+def test_true_plant_inherits_the_structure_of_plant_and_overrides_its_parameters():
+    plant = {**BASE["plant"], **TWO_MASS}
+    cfg = cfg_with({"k": 80.0}, plant=plant, design={"loop": "position"})
+    assert cfg.simulated_plant.structure == "two_mass"
+    assert cfg.simulated_plant.parameters["k"] == 80.0 and cfg.plant.parameters["k"] == 40.0
+    # Naming a structure replaces [plant]'s: the rigid axis as the true plant.
+    assert cfg_with({"structure": "rigid"}, plant=plant,
+                    design={"loop": "position"}).simulated_plant.is_rigid
+
+
+@pytest.mark.parametrize(("true", "words"), [
+    ({"structure": "two_mass", "J_l": 0.0069, "k": 40.0, "c": 0.01}, "true_plant.Fv_l is missing"),
+    ({**TWO_MASS, "k": -1.0}, "true_plant.k = -1.0 must be >= 0"),
+    ({**TWO_MASS, "L": 1.0}, "unknown key true_plant.L"),
+    ({"k": 1.0}, "unknown key true_plant.k"),                     # [plant] is rigid
+])
+def test_bad_true_plant_structure_is_one_error_naming_the_key(true, words):
+    with pytest.raises(ConfigError) as info:
+        cfg_with(true)
+    assert words in str(info.value) and "\n" not in str(info.value)
