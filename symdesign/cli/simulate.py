@@ -134,9 +134,12 @@ def _check_outputs(args) -> None:
 
 
 def true_plant_of(cfg) -> dict[str, Any]:
-    """The simulated plant's keys (``[plant]`` overridden by ``[true_plant]``), ``None`` left out."""
+    """The simulated plant's keys (``[plant]`` overridden by ``[true_plant]``), ``None`` left
+    out, a structure's parameters by name."""
     from dataclasses import asdict
-    return {k: v for k, v in asdict(cfg.simulated_plant).items() if v is not None}
+    plant = cfg.simulated_plant
+    out = {k: v for k, v in asdict(plant).items() if v is not None and k != "parameter_values"}
+    return {**out, **dict(plant.parameter_values or ())}
 
 
 def _write_trace(path: str, tr, cfg=None, *, every: str = "outer") -> None:

@@ -193,6 +193,10 @@ def coverage(cfg: Config, controller: Controller, scenario: Scenario) -> str | N
         return "the digital inner loop"
     if cfg.simulated_plant.friction_law != "coulomb":
         return f"the friction law {cfg.simulated_plant.friction_law!r}"
+    if not cfg.simulated_plant.is_rigid:
+        return f"the {cfg.simulated_plant.structure} plant (symdesign.sim.described)"
+    if getattr(controller, "states", None) is not None:
+        return "a controller that states its measured states"
     if outer_law(controller) is None:
         return "an outer law that is not the linear law of its coefficients"
     return None

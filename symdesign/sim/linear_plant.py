@@ -162,7 +162,10 @@ def _symbolic(desc: PlantDescription):
             raise ConfigError(f"{desc.name}: the equations are not linear in {what} apart from "
                               f"friction (for example {bad[0]}); the exact simulator runs plants "
                               "that are linear but for their friction(...) terms")
-    rest = sp.simplify(f - A * sp.Matrix(x) - B * u - S * sp.Matrix(marks))
+    rest = f - A * sp.Matrix(x) - B * u
+    if marks:
+        rest -= S * sp.Matrix(marks)
+    rest = sp.simplify(rest)
     if any(e != 0 for e in rest):
         raise ConfigError(f"{desc.name}: the equations have a constant term {list(rest)} at rest; "
                           "the exact simulator runs plants whose rest point is an equilibrium")

@@ -78,3 +78,33 @@ def test_bad_true_plant_on_the_command_line_is_one_line_exit_2(tmp_path):
         assert res.returncode == 2 and res.stdout == ""
         assert len(res.stderr.strip().splitlines()) == 1 and "true_plant." in res.stderr
         assert not (tmp_path / "x.csv").exists()
+
+
+def test_a_rigid_design_simulates_on_a_two_mass_true_plant_end_to_end(tmp_path, capsys):
+    pos = "examples/position_settling.toml"
+    two_mass = ["true_plant.structure=two_mass", "true_plant.J_l=0.0069", "true_plant.k=40",
+                "true_plant.c=0.01", "true_plant.Fv_l=0"]
+    trace = tmp_path / "t.csv"
+    sets = [x for s in two_mass for x in ("--set", s)]
+    code, out, _ = run(capsys, "simulate", pos, "--duration", "0.2", "--json", *sets,
+                       "--trace", str(trace))
+    assert code == 0
+    m = json.loads(out)
+    assert m["true_plant"]["structure"] == "two_mass" and m["true_plant"]["k"] == 40.0
+    lines = trace.read_text().splitlines()
+    assert lines[0].startswith("# true_plant: ") and "structure=two_mass" in lines[0]
+    assert lines[1] == "t,r,y,c,u,q,v,q_l,v_l"            # the existing columns, then the load's
+    cfg = load_config(pos, two_mass)
+    tr = simulate(cfg, generated_controller(load_config(pos)), Scenario(duration=0.2))
+    rows = [[float(x) for x in r] for r in csv.reader(lines[2:])]
+    assert np.allclose([r[7] for r in rows], tr.statesk["q_l"], rtol=0, atol=0)
+    assert np.allclose([r[2] for r in rows], tr.yk, rtol=0, atol=0)
+    from symdesign.sim.metrics import metrics
+    assert m["iae"] == metrics(tr, reference_kind="step")["iae"]
+    # The rigid true plant of the same design moves otherwise.
+    rigid = simulate(load_config(pos), generated_controller(load_config(pos)), Scenario(duration=0.2))
+    assert not np.allclose(rigid.yk, tr.yk)
+    # The digital inner loop's trace at each inner sample has the load's columns too.
+    code, _, _ = run(capsys, "simulate", pos, "--duration", "0.05", "--inner", "digital", *sets,
+                     "--trace", str(trace), "--trace-every", "inner")
+    assert code == 0 and trace.read_text().splitlines()[1] == "t,r,y,c,u,q,v,q_l,v_l"
