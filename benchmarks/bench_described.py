@@ -13,6 +13,9 @@ rigid design) on ``[true_plant] structure = "two_mass"`` (``J_l = 0.0069``, ``k 
   v_l`` between ``symdesign.sim.exact.simulate`` and the reference of
   ``tests/sim/two_mass_reference.py`` (DOP853, rtol 1e-11, the equations written by
   hand, sticking by terminal events), and the largest difference of the event times;
+* the stiff limit: the largest difference of the sampled output from the rigid axis of
+  inertia ``J + J_l`` (the continuous inner loop, no disturbance) at ``k = 1e4, 1e5,
+  1e6`` with ``c = 0.6 sqrt(k J_l)`` (a damping ratio of 0.3);
 * speed: the wall time (``time.perf_counter``, best of 3) of each, and their ratio.
   The simulator's first run in a process also derives the plant's matrices from its
   description (SymPy); it is timed apart as ``first``.
@@ -23,6 +26,7 @@ Nothing asserts anything; numbers vary by machine and load.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -80,6 +84,13 @@ def main() -> None:
             print(f"{inner:<11}{dist:<6}{len(tr.events):>6}{'' if same else '!'} "
                   f"{float(np.abs(S - ref).max()):>11.2e}{dt:>10.1e}{t_exact:>9.3f}{t_ivp:>8.2f}"
                   f"{t_ivp / t_exact:>10.1f}")
+    data["true_plant"] = {"J": cfg.plant.J + TWO_MASS["J_l"]}
+    rigid = simulate(config_from_dict(data), mod.Controller(), Scenario(duration=args.duration))
+    print(f"{'k':>8}{'max |y - y_rigid(J + J_l)|':>30}")
+    for k in (1e4, 1e5, 1e6):
+        data["true_plant"] = {**TWO_MASS, "k": k, "c": 0.6 * math.sqrt(k * TWO_MASS["J_l"])}
+        tr = simulate(config_from_dict(data), mod.Controller(), Scenario(duration=args.duration))
+        print(f"{k:>8.0e}{float(np.abs(tr.yk - rigid.yk).max()):>30.2e}")
 
 
 if __name__ == "__main__":

@@ -165,7 +165,7 @@ def _symbolic(desc: PlantDescription):
     rest = f - A * sp.Matrix(x) - B * u
     if marks:
         rest -= S * sp.Matrix(marks)
-    rest = sp.simplify(rest)
+    rest = rest.applyfunc(sp.cancel)
     if any(e != 0 for e in rest):
         raise ConfigError(f"{desc.name}: the equations have a constant term {list(rest)} at rest; "
                           "the exact simulator runs plants whose rest point is an equilibrium")

@@ -155,7 +155,7 @@ def test_a_stiff_coupling_approaches_the_rigid_axis_of_both_inertias():
                       Scenario(duration=0.3))
         assert [e[1:] for e in tr.events] == [e[1:] for e in rigid.events]
         errors.append(float(np.abs(tr.yk - rigid.yk).max()))
-    # The difference falls as 1 / k (measured: 0.043, 0.0043, 0.00043 of a unit step).
+    # The difference falls as 1 / k (benchmarks/bench_described.py: 0.045, 0.0043, 0.00043).
     assert errors[1] < errors[0] / 5 and errors[2] < errors[1] / 5 and errors[2] < 1e-3
 
 
