@@ -209,3 +209,27 @@ def test_what_the_described_simulator_refuses():
                 "equations": ["diff(q, t) = v", "J*diff(q, t, 2) = u - kk*sin(q) - friction(v)"]}
     with pytest.raises(ConfigError, match="not linear in the states"):
         simulate(on_true_plant(pendulum), Pulse(), Scenario(duration=0.1, inner="digital"))
+
+
+def test_two_friction_sites_stick_apart_and_together():
+    """Two bodies on a spring, each with Coulomb friction: each site's stick holds its
+    velocity exactly at 0 with a force (from the equations written here) within Fc."""
+    kk, Fc = 5.0, 0.2
+    two_sites = {"J": 0.01, "Fc": Fc, "Fv": 0.0, "states": ["q", "v", "x", "w"], "input": "u",
+                 "outputs": ["q"], "m": 0.02, "kk": kk,
+                 "equations": ["diff(q, t) = v", "diff(x, t) = w",
+                               "J*diff(q, t, 2) = u - kk*(q - x) - friction(v)",
+                               "m*diff(x, t, 2) = kk*(q - x) - friction(w)"]}
+    tr = simulate(on_true_plant(two_sites), Pulse(0.8, 0.05), Scenario(duration=1.0, inner="digital"))
+    sv, sw = tr.site_modes["v"], tr.site_modes["w"]
+    x, w = tr.states["x"], tr.states["w"]
+    both, only_v, only_w = (sv == 0) & (sw == 0), (sv == 0) & (sw != 0), (sv != 0) & (sw == 0)
+    assert both.sum() > 1000 and only_v.sum() > 50 and only_w.sum() > 50
+    assert np.all(tr.v[sv == STICK] == 0.0) and np.all(w[sw == STICK] == 0.0)
+    spring = kk * (tr.q - x)
+    assert np.all(np.abs(spring[sw == STICK]) <= Fc * (1 + 1e-9))            # f_w = kk (q - x)
+    assert np.all(np.abs((tr.u - spring)[sv == STICK]) <= Fc * (1 + 1e-9))   # f_v = u - kk (q - x)
+    # A slipping site moves in its mode's direction.
+    assert np.all(tr.v * sv >= -1e-12) and np.all(w * sw >= -1e-12)
+    # The last events: the driven body stops first, the other one after it.
+    assert [e[1:] for e in tr.info["site_events"][-2:]] == [("v", -1, 0), ("w", 1, 0)]
