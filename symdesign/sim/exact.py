@@ -161,6 +161,10 @@ def simulate_coulomb(cfg: Config, controller: Controller, scenario: Scenario | N
     if cfg.plant.friction_law != "coulomb":
         raise SimulationError(f"plant.model = {cfg.plant.friction_law!r} is not simulated here; "
                               "use symdesign.sim.exact.simulate")
+    if not cfg.plant.is_rigid or measured_states(controller) != RIGID_STATES:
+        raise SimulationError(f"the {cfg.plant.structure or 'rigid'} plant with a controller measuring "
+                              f"{', '.join(measured_states(controller))} is not the rigid axis this "
+                              "simulates; use symdesign.sim.exact.simulate")
     check_controller(controller, cfg)
     if scenario.inner == "continuous" and gains is None:
         gains = Gains.of(controller)

@@ -233,3 +233,9 @@ def test_two_friction_sites_stick_apart_and_together():
     assert np.all(tr.v * sv >= -1e-12) and np.all(w * sw >= -1e-12)
     # The last events: the driven body stops first, the other one after it.
     assert [e[1:] for e in tr.info["site_events"][-2:]] == [("v", -1, 0), ("w", 1, 0)]
+
+
+def test_the_rigid_path_refuses_a_described_plant():
+    from symdesign.sim.exact import simulate_coulomb
+    with pytest.raises(SimulationError, match="two_mass plant .* is not the rigid axis"):
+        simulate_coulomb(on_true_plant(TWO_MASS), RIGID_CTL.Controller(), Scenario(duration=0.1))
