@@ -99,6 +99,7 @@ class DescribedModes:
         self.Fc = lp.Fc
         self._mats: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
         self._maps: dict[tuple[int, ...], ModeMaps] = {}
+        self._rows: dict[tuple[int, ...], tuple[np.ndarray, list[int]]] = {}
 
     def matrix(self, mode: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
         """``(M, F)``: ``z' = M z`` and each site's friction force ``F @ z`` in ``mode``."""
@@ -137,6 +138,9 @@ class DescribedModes:
     def rows(self, mode: tuple[int, ...]) -> tuple[np.ndarray, list[int]]:
         """The event functions of ``mode`` (positive while it holds) and the site of each:
         ``m s`` for a slipping site, ``Fc - f_s`` and ``Fc + f_s`` for a stuck one."""
+        got = self._rows.get(mode)
+        if got is not None:
+            return got
         if self.Fc == 0.0:
             return np.zeros((0, self.N)), []
         F = self.matrix(mode)[1]
@@ -152,7 +156,8 @@ class DescribedModes:
                 one[self.one] = self.Fc
                 out += [one - F[i], one + F[i]]
                 owner += [i, i]
-        return np.array(out).reshape(-1, self.N), owner
+        self._rows[mode] = (np.array(out).reshape(-1, self.N), owner)
+        return self._rows[mode]
 
     def __getitem__(self, mode: tuple[int, ...]) -> ModeMaps:
         m = self._maps.get(mode)
