@@ -57,7 +57,13 @@ import numpy as np
 from symdesign.config import Config
 from symdesign.sim.controller import Controller, Gains, check_controller
 from symdesign.sim.dense import disturbance_row, reference_values
-from symdesign.sim.propagation import MAX_TAYLOR_LEVEL, ModeMaps
+from symdesign.sim.propagation import (
+    _BERNSTEIN_PARTS,
+    _BERNSTEIN_TOL,
+    MAX_TAYLOR_LEVEL,
+    ModeMaps,
+    _bernstein_matrix,
+)
 from symdesign.sim.row_metrics import metrics_rows
 from symdesign.sim.sampling import (
     N_STATE,
@@ -633,18 +639,9 @@ def _simulate_block(cfg: Config, controller: Controller, scenario: Scenario,
                 slow[sel[~ok]] = True
             for i in pending:
                 slow[i] = active[i]
-            for i in np.nonzero(slow)[0]:
-                i = int(i)
-                try:
-                    new_z[i], left = _event_step(i, z[i].copy(), int(mode[i]), pending.pop(i, None),
-                                                 t, h, k, T, force, float(Fc[i]), maps_of,
-                                                 events[i], segments[i], mode, blk.level)
-                    if left is not None:
-                        pending[i] = left
-                except _NotCovered:
-                    covered[i] = active[i] = False
-                except SimulationError as exc:
-                    fail(i, exc)
+            _event_rows([int(i) for i in np.nonzero(slow)[0]], z, mode, pending, t, h, k, T,
+                        force, Fc, blk, maps_of, events, segments, new_z, covered, active,
+                        fail)
             pending = {i: o for i, o in pending.items() if active[i]}
             z = new_z
             big = active & ~(np.abs(z[:, :U + 1]).max(axis=1) <= blk.bound)
@@ -686,10 +683,85 @@ class _NotCovered(Exception):
     """One Taylor part does not cover a step of this row: the per-row path takes it."""
 
 
+def _event_rows(idx, z, mode, pending, t0, h, k, T, force, Fc, blk, maps_of, events,
+                segments, new_z, covered, active, fail) -> None:
+    """The step of the rows ``idx`` whose step may hold an event: their events located
+    together (:func:`_locate_rows`, rows of one mode, level and orders at a time), event
+    after event, until each row's step ends; a row the vectorized search cannot decide
+    goes through :func:`_event_step` from that point.  Sets ``new_z``, ``mode`` and
+    ``pending`` of each row, and appends its events and segments."""
+    level = blk.level
+    work = [(i, int(mode[i]), pending.pop(i, None), 0.0, z[i].copy()) for i in idx]
+    while work:
+        groups: dict = {}
+        for item in work:
+            i, m, orders = item[0], item[1], item[2]
+            groups.setdefault((m, int(level[m][i]), orders), []).append(item)
+        work = []
+        for (m, L, orders), items in groups.items():
+            if L < 0:
+                for item in items:
+                    covered[item[0]] = active[item[0]] = False
+                continue
+            rows = np.array([item[0] for item in items])
+            done = np.array([item[3] for item in items])
+            s, out, undecided = _locate_rows(blk, m, L, rows, np.stack([it[4] for it in items]),
+                                             h - done, orders, h)
+            for j, (i, _, _, d, zi) in enumerate(items):
+                if undecided[j]:
+                    try:
+                        new_z[i], left = _event_step(i, zi.copy(), m, orders, t0, h, k, T,
+                                                     force, float(Fc[i]), maps_of, events[i],
+                                                     segments[i], mode, level, done=d)
+                        if left is not None:
+                            pending[i] = left
+                    except _NotCovered:
+                        covered[i] = active[i] = False
+                    except SimulationError as exc:
+                        fail(i, exc)
+                    continue
+                zz = out[j].copy()
+                if np.isnan(s[j]):
+                    if m == STICK:
+                        zz[V] = 0.0
+                    new_z[i] = zz
+                    mode[i] = m
+                    continue
+                dn = d + float(s[j])
+                te = t0 + dn
+                zz[V] = 0.0
+                F = float(force @ zz)
+                if m == STICK:
+                    new = SLIP_FORWARD if F > 0 else SLIP_BACKWARD
+                    new_orders = (2,)
+                else:
+                    new = STICK if abs(F) <= Fc[i] else (SLIP_FORWARD if F > 0
+                                                         else SLIP_BACKWARD)
+                    new_orders = None if new == STICK else (1,)
+                events[i].append((te, m, new))
+                segments[i].setdefault(k, []).append((dn, zz, new))
+                try:
+                    check_chatter(events[i], te + T, te)
+                except SimulationError as exc:
+                    fail(i, exc)
+                    continue
+                if level[new][i] < 0:
+                    covered[i] = active[i] = False
+                    continue
+                if dn >= h:
+                    new_z[i] = zz
+                    mode[i] = new
+                    if new_orders is not None:
+                        pending[i] = new_orders
+                    continue
+                work.append((i, new, new_orders, dn, zz))
+
+
 def _event_step(i, z, mode, orders, t0, h, k, T, force, Fc, maps_of, events, segments,
-                modes_arr, level):
+                modes_arr, level, done=0.0):
     """One step of row ``i`` through the exact per-row event location (as
-    :func:`~symdesign.sim.exact.simulate_coulomb`); returns the state at its end."""
+    :func:`~symdesign.sim.exact.simulate_coulomb`), from ``done`` into it; returns the
+    state at its end."""
 
     def mode_at_rest(zz) -> int:
         F = float(force @ zz)
@@ -700,7 +772,7 @@ def _event_step(i, z, mode, orders, t0, h, k, T, force, Fc, maps_of, events, seg
     if level[mode][i] < 0:
         raise _NotCovered
     mm = maps_of(i, mode)
-    done, segs = 0.0, None
+    segs = None
     while True:
         s, zz, _ = mm.first_event(z, h - done, orders)
         orders = None
@@ -732,6 +804,201 @@ def _event_step(i, z, mode, orders, t0, h, k, T, force, Fc, maps_of, events, seg
             break
     modes_arr[i] = mode
     return z, orders                  # orders: an event exactly at the step's end
+
+
+
+# ------------------------------------------------------- event location over rows
+#
+# The rows of a step whose certificate fails are located together: the same search as
+# ModeMaps.first_event (part by part: the Taylor polynomials of the event functions, a
+# bound that clears a part, Bernstein coefficients that isolate a crossing, 16 bisections
+# and Newton's method), elementwise over rows in a fixed order.  What the vectorized
+# search cannot decide (a part that needs halving) goes to the per-row search, from that
+# point; the choice depends only on the row.
+
+def _horner_rows(c: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``sum_k c[:, k] x^k`` by Horner's rule from the highest degree (as ``_horner``:
+    the same roundings as the scalar code, row by row)."""
+    y = np.zeros(len(x))
+    for k in range(c.shape[1] - 1, -1, -1):
+        y = y * x + c[:, k]
+    return y
+
+
+def _rowsum(x: np.ndarray) -> np.ndarray:
+    """``x.sum(axis=1)`` as an explicit sum in a fixed order (row by row the same)."""
+    acc = x[:, 0].copy()
+    for k in range(1, x.shape[1]):
+        acc = acc + x[:, k]
+    return acc
+
+
+def _sign_change_rows(c: np.ndarray, xmax: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`~symdesign.sim.propagation._first_sign_change` of each row of ``c`` on
+    ``(0, xmax]``: ``(x, undecided)``, ``x`` NaN where there is no crossing; an undecided
+    row (a part that needs halving, a polished root that fails its check) takes the
+    per-row search."""
+    g, n = c.shape
+    x = np.full(g, np.nan)
+    undecided = ~np.isfinite(c).all(axis=1)
+    ac = np.abs(c)
+    scale = ac.max(axis=1)
+    keep = ac > 1e-30 * scale[:, None]
+    any_keep = keep.any(axis=1) & (scale > 0.0) & ~undecided
+    last = n - 1 - np.argmax(keep[:, ::-1], axis=1)          # the last kept coefficient
+    first = c[np.arange(g), np.argmax(keep, axis=1)]
+    todo = any_keep & ~(first < 0.0)
+    x[any_keep & (first < 0.0)] = 0.0                        # negative at once
+    for deg in np.unique(last[todo]):
+        rows = np.nonzero(todo & (last == deg))[0]
+        if deg == 0:
+            continue                                         # a positive constant
+        cc = c[rows, : deg + 1]
+        xm = xmax[rows]
+        pw = xm[:, None] ** np.arange(1, deg + 1)[None, :]
+        quick = (cc[:, 0] > 0.0) & (cc[:, 0] - _rowsum(np.abs(cc[:, 1:]) * pw) > 0.0)
+        a = cc * np.concatenate([np.ones((len(rows), 1)), pw], axis=1)
+        tol = _BERNSTEIN_TOL * _rowsum(np.abs(a))
+        B = _bernstein_matrix(int(deg))
+        b = a[:, 0, None] * B[None, :, 0]
+        for k in range(1, deg + 1):
+            b = b + a[:, k, None] * B[None, :, k]
+        positive = b.min(axis=1) > tol
+        go = ~quick & ~positive
+        if not go.any():
+            continue
+        r2 = np.nonzero(go)[0]
+        parts = b[r2].reshape(len(r2), _BERNSTEIN_PARTS, deg + 1)
+        t2 = tol[r2, None]
+        low = parts.min(axis=2) <= t2                        # parts that may hold a zero
+        j = np.argmax(low, axis=1)
+        pb = parts[np.arange(len(r2)), j]
+        signs = pb > t2
+        clean = ((pb[:, 0] > tol[r2]) & (pb[:, -1] < -tol[r2])
+                 & ~(np.abs(pb) <= t2).any(axis=1)
+                 & ((signs[:, 1:] != signs[:, :-1]).sum(axis=1) == 1))
+        undecided[rows[r2[~clean]]] = True
+        r3 = r2[clean]
+        if not len(r3):
+            continue
+        c3, x3 = cc[r3], xm[r3]
+        width = 1.0 / _BERNSTEIN_PARTS
+        lo_t = j[clean] * width
+        lo, hi = lo_t * x3, (lo_t + width) * x3
+        for _ in range(16):                                  # as _bisect
+            mid = 0.5 * (lo + hi)
+            up = _horner_rows(c3, mid) > 0.0
+            lo = np.where(up, mid, lo)
+            hi = np.where(up, hi, mid)
+        xr = 0.5 * (lo + hi)
+        dc = c3[:, 1:] * np.arange(1, deg + 1)[None, :]
+        going = np.ones(len(r3), dtype=bool)
+        for _ in range(8):                                   # as _polish
+            p = _horner_rows(c3, xr)
+            dp = _horner_rows(dc, xr)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = p / dp
+            going &= (dp != 0.0) & np.isfinite(step)
+            xr = np.where(going, xr - step, xr)
+            going &= ~(np.abs(step) <= 1e-16 * np.maximum(np.abs(xr), 1e-300))
+            if not going.any():
+                break
+        inside = (0.0 < xr) & (xr <= x3 * (1 + 1e-12))
+        eta = np.maximum(1e-9 * xr, 1e-15)
+        ok = (inside & (_horner_rows(c3, np.maximum(xr - eta, 0.0)) > 0.0)
+              & (0.0 >= _horner_rows(c3, xr + eta)))
+        dest = rows[r3]
+        x[dest[ok]] = np.minimum(xr, x3)[ok]
+        undecided[dest[~ok]] = True
+    return x, undecided
+
+
+def _taylor_rows_state(taylor: np.ndarray, z: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``sum_k x^k (taylor_k z)`` of each row (explicit sums in a fixed order)."""
+    Tz = _mv(taylor, z[:, None, :])                          # (g, K + 1, n)
+    w = np.power(x[:, None], np.arange(Tz.shape[1], dtype=float)[None, :])
+    acc = w[:, 0, None] * Tz[:, 0]
+    for k in range(1, Tz.shape[1]):
+        acc = acc + w[:, k, None] * Tz[:, k]
+    return acc
+
+
+def _locate_rows(blk: _Block, m: int, L: int, rows: np.ndarray, Z: np.ndarray,
+                 length: np.ndarray, orders: tuple | None, h: float):
+    """:meth:`~symdesign.sim.propagation.ModeMaps.first_event` of every row of ``rows``
+    (mode ``m``, Taylor level ``L``, states ``Z``, search lengths ``length``, the same
+    ``orders``) at once: ``(s, z, undecided)``, ``s`` NaN where no event falls (``z``
+    the state at ``length``, else at the event)."""
+    g = len(rows)
+    parts = 2**L
+    dT = h / 2.0**L
+    full = np.minimum(np.floor(length / dT), parts)
+    full = np.where(full * dT > length, full - 1, full)
+    rest = (length - full * dT) / dT
+    last = np.where(rest <= 1e-15, 0.0, rest)
+    count = full + (last > 0.0)
+    TR, part_map, taylor = blk.TR[m][rows], blk.phi_part[m][rows], blk.taylor[m][rows]
+    nf = TR.shape[2]
+    deflate = orders is not None and any(orders)
+    s = np.full(g, np.nan)
+    out = np.empty_like(Z)
+    undecided = np.zeros(g, dtype=bool)
+    open_ = count > 0
+    zi = Z.copy()
+    kk = np.arange(_DEGREE + 1, dtype=float)
+    for i in range(int(count.max()) if g else 0):
+        idx = np.nonzero(open_ & (count > i))[0]
+        if not len(idx):
+            break
+        zc = zi[idx]
+        xmax = np.where(i < full[idx], 1.0, last[idx])
+        coef = _mv(TR[idx], zc[:, None, :])                  # (p, K + 1, nf)
+        Cw = coef * (xmax[:, None] ** kk[None, :])[:, :, None]
+        lb = Cw[:, 0] + np.minimum(Cw[:, 1], 0.0)
+        for k in range(2, Cw.shape[1]):
+            lb = lb - np.abs(Cw[:, k])
+        search = lb.min(axis=1) <= 0.0
+        if deflate and i == 0:
+            search[:] = True
+        sr = np.nonzero(search)[0]
+        if len(sr):
+            best = np.full(len(sr), np.nan)
+            und = np.zeros(len(sr), dtype=bool)
+            for f in range(nf):
+                c = coef[sr, :, f]
+                mo = orders[f] if (orders is not None and i == 0) else 0
+                if mo:
+                    c = c[:, mo:]
+                xf, uf = _sign_change_rows(c, xmax[sr])
+                und |= uf
+                better = ~np.isnan(xf) & (np.isnan(best) | (xf < best))
+                best = np.where(better, xf, best)
+            hit = ~und & ~np.isnan(best)
+            gi = idx[sr]
+            undecided[gi[und]] = True
+            open_[gi[und]] = False
+            hi_ = gi[hit]
+            if len(hi_):
+                s[hi_] = (i + best[hit]) * dT
+                out[hi_] = _taylor_rows_state(taylor[hi_], zi[hi_], best[hit])
+                open_[hi_] = False
+        # The rows still open go on to their next part (or end within this one).
+        nxt = idx[open_[idx]]
+        if len(nxt):
+            whole = i < full[nxt]
+            zi[nxt[whole]] = _mv(part_map[nxt[whole]], zi[nxt[whole]])
+            part_end = nxt[~whole]
+            if len(part_end):
+                out[part_end] = _taylor_rows_state(taylor[part_end], zi[part_end],
+                                                   rest[part_end])
+    done = open_ & np.isnan(s)
+    at_h = done & (length == h)
+    out[at_h] = _mv(blk.phi[m][rows[at_h]], Z[at_h])
+    plain = done & ~at_h & (last == 0.0)
+    out[plain] = zi[plain]
+    zero = count == 0
+    out[zero] = Z[zero]
+    return s, out, undecided
 
 
 # ------------------------------------------------------------------- dense output
