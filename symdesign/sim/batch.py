@@ -207,15 +207,26 @@ def coverage(cfg: Config, controller: Controller, scenario: Scenario) -> str | N
 # -------------------------------------------------- row-independent linear algebra
 
 def _mm(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A @ B`` over the last two axes, as an explicit sum in a fixed index order."""
-    acc = A[..., :, 0, None] * B[..., None, 0, :]
-    for i in range(1, A.shape[-1]):
-        acc = acc + A[..., :, i, None] * B[..., None, i, :]
-    return acc
+    """``A @ B`` over the last two axes: ``numpy.matmul`` of a stack, which multiplies
+    the stack's matrices one by one (one BLAS product of each row's own small matrices,
+    never a product across rows), so a row's bits do not depend on its batch."""
+    return np.matmul(A, B)
+
+
+def _mv_rows(A: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``A[i] @ z[i]`` of every row ``i`` (``A``: ``(g, ..., n)``, ``z``: ``(g, n)``; the
+    result ``(g, ...)``): one BLAS product per row, of that row's own arrays (the same
+    shape for every row), so a row's bits do not depend on its batch."""
+    g, n = z.shape
+    if not g:
+        return np.zeros(A.shape[:-1])
+    out = np.matmul(A.reshape(g, -1, n), z[:, :, None])
+    return out.reshape(A.shape[:-1])
 
 
 def _mv(A: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``A @ z`` (``A``: ``(..., m, n)``, ``z``: ``(..., n)``), explicit fixed-order sum."""
+    """``A @ z`` (``A``: ``(..., m, n)``, ``z``: ``(..., n)``), explicit fixed-order sum
+    (the dense output's products: the same bits however its rows and steps are gathered)."""
     acc = A[..., 0] * z[..., 0, None]
     for i in range(1, A.shape[-1]):
         acc = acc + A[..., i] * z[..., i, None]
@@ -281,13 +292,22 @@ class _RowMaps(ModeMaps):
         self.taylor = blk.taylor[m][i]
         TR = blk.TR[m][i]
         self.taylor_rows = TR
-        pw = np.empty((self.parts, n, n))
-        pw[0] = np.eye(n)
-        for j in range(1, self.parts):
-            pw[j] = part @ pw[j - 1]
-        self.part_rows = np.einsum("kfj,ijm->ikfm", TR, pw)
+        self._part, self._part_rows = part, None
         # (No certify product: the batch certifies its common steps itself, _certify.)
         self._k = np.arange(_DEGREE + 1, dtype=float)
+
+    @property
+    def part_rows(self) -> np.ndarray:
+        """The event functions' Taylor rows on every part, made on first use (a row's
+        maps that only propagate, for the dense output, never need them)."""
+        if self._part_rows is None:
+            n = self.n
+            pw = np.empty((self.parts, n, n))
+            pw[0] = np.eye(n)
+            for j in range(1, self.parts):
+                pw[j] = self._part @ pw[j - 1]
+            self._part_rows = np.einsum("kfj,ijm->ikfm", self.taylor_rows, pw)
+        return self._part_rows
 
     def _taylor_state(self, z: np.ndarray, x: float) -> np.ndarray:
         """The state ``x`` of a part after ``z``: the Taylor polynomial as one product with
@@ -407,8 +427,8 @@ def _free(TR: np.ndarray, P: np.ndarray, z: np.ndarray, parts: int) -> np.ndarra
     good = np.ones(len(z), dtype=bool)
     for i in range(parts):
         if i:
-            z = _mv(P, z)
-        Cf = _mv(TR, z[:, None, :])                        # (g, K + 1, nf)
+            z = _mv_rows(P, z)
+        Cf = _mv_rows(TR, z)                        # (g, K + 1, nf)
         acc = Cf[:, 0] + np.minimum(Cf[:, 1], 0.0)
         for k in range(2, Cf.shape[1]):
             acc = acc - np.abs(Cf[:, k])
@@ -632,7 +652,7 @@ def _simulate_block(cfg: Config, controller: Controller, scenario: Scenario,
                     continue
                 zs = z[sel]
                 ok = _certify(blk, m, sel, zs)
-                end = _mv(blk.phi[m][sel], zs)
+                end = _mv_rows(blk.phi[m][sel], zs)
                 if m == STICK:
                     end[:, V] = 0.0
                 new_z[sel] = end
@@ -915,7 +935,7 @@ def _sign_change_rows(c: np.ndarray, xmax: np.ndarray) -> tuple[np.ndarray, np.n
 
 def _taylor_rows_state(taylor: np.ndarray, z: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``sum_k x^k (taylor_k z)`` of each row (explicit sums in a fixed order)."""
-    Tz = _mv(taylor, z[:, None, :])                          # (g, K + 1, n)
+    Tz = _mv_rows(taylor, z)                          # (g, K + 1, n)
     w = np.power(x[:, None], np.arange(Tz.shape[1], dtype=float)[None, :])
     acc = w[:, 0, None] * Tz[:, 0]
     for k in range(1, Tz.shape[1]):
@@ -952,7 +972,7 @@ def _locate_rows(blk: _Block, m: int, L: int, rows: np.ndarray, Z: np.ndarray,
             break
         zc = zi[idx]
         xmax = np.where(i < full[idx], 1.0, last[idx])
-        coef = _mv(TR[idx], zc[:, None, :])                  # (p, K + 1, nf)
+        coef = _mv_rows(TR[idx], zc)                  # (p, K + 1, nf)
         Cw = coef * (xmax[:, None] ** kk[None, :])[:, :, None]
         lb = Cw[:, 0] + np.minimum(Cw[:, 1], 0.0)
         for k in range(2, Cw.shape[1]):
@@ -986,14 +1006,14 @@ def _locate_rows(blk: _Block, m: int, L: int, rows: np.ndarray, Z: np.ndarray,
         nxt = idx[open_[idx]]
         if len(nxt):
             whole = i < full[nxt]
-            zi[nxt[whole]] = _mv(part_map[nxt[whole]], zi[nxt[whole]])
+            zi[nxt[whole]] = _mv_rows(part_map[nxt[whole]], zi[nxt[whole]])
             part_end = nxt[~whole]
             if len(part_end):
                 out[part_end] = _taylor_rows_state(taylor[part_end], zi[part_end],
                                                    rest[part_end])
     done = open_ & np.isnan(s)
     at_h = done & (length == h)
-    out[at_h] = _mv(blk.phi[m][rows[at_h]], Z[at_h])
+    out[at_h] = _mv_rows(blk.phi[m][rows[at_h]], Z[at_h])
     plain = done & ~at_h & (last == 0.0)
     out[plain] = zi[plain]
     zero = count == 0
@@ -1040,26 +1060,27 @@ def _grids(blk: _Block, *, mode_set, force, d_row, hd: float, per_step: int) -> 
 
 def _dense_values(grids: dict, starts: np.ndarray, modes: np.ndarray, per_step: int) -> np.ndarray:
     """The dense outputs at the grid points of every step from the state at its start:
-    ``(b, n_steps, per_step, 5)``."""
+    ``(b, n_steps, per_step, 5)``.
+
+    Per mode a row's whole grid times all its step starts is one BLAS product of that
+    row's own arrays (the same shapes for every row), then the steps in that mode are
+    kept: a row's bits depend neither on the rows beside it nor on their modes."""
     b, n_steps, _ = starts.shape
     dyn = grids["DYN"]
-    moving = np.zeros((b, n_steps, per_step, len(dyn)))
+    d = len(dyn)
+    moving = np.zeros((b, n_steps, per_step, d))
+    Zt = None
     for m in _MODES:
         if m not in grids:
             continue
         sel = modes == m
-        rows, steps = np.nonzero(sel)
-        if not len(rows):
+        if not sel.any():
             continue
-        if 2 * len(rows) > sel.size:
-            # Most steps: every step at once, then the mode's ones kept (the same sums in
-            # the same order as the gathered form below, so the same bits).
-            full = _mv(grids[m][:, None, 1:], starts[:, :, None, :])   # (b, n_steps, per_step, dyn)
-            moving[sel] = full[sel]
-            continue
-        Z = starts[rows, steps]                        # (p, n)
-        for j in range(per_step):
-            moving[rows, steps, j] = _mv(grids[m][rows, j + 1], Z)
+        if Zt is None:
+            Zt = np.ascontiguousarray(starts.transpose(0, 2, 1))         # (b, n, n_steps)
+        G = np.ascontiguousarray(grids[m][:, 1:]).reshape(b, per_step * d, N_STATE)
+        full = np.matmul(G, Zt).reshape(b, per_step, d, n_steps)
+        moving[sel] = full.transpose(0, 3, 1, 2)[sel]
     vals = np.zeros((b, n_steps, per_step, 5))
     vals[..., dyn] = moving
     vals[..., 2] = starts[:, :, None, C]               # the held command
