@@ -137,3 +137,34 @@ def test_a_run_out_of_bounds_gets_the_per_row_error():
     with pytest.raises(SimulationError) as batched:
         simulate_batch(cfg, ctl, scenario, {"J": [cfg.plant.J]})
     assert str(batched.value) == str(per_row.value)
+
+
+@pytest.mark.parametrize("path", [VEL, POS])
+def test_the_per_row_search_takes_over_what_the_row_search_leaves(path, monkeypatch):
+    """Every event the vectorized search would locate left to the per-row search, from
+    where the vectorized one stopped: the same runs (the fallback is exact too), and the
+    vectorized search agrees with it."""
+    import symdesign.sim.batch as batch
+
+    cfg = load_config(path)
+    ctl = generated_controller(cfg)
+    scenario = Scenario(duration=0.2, disturbance="step")
+    J, Fc, Fv = _plants(cfg, 3, 5)
+    params = {"J": J, "Fc": Fc, "Fv": Fv}
+    fast = simulate_batch(cfg, ctl, scenario, params)
+    real = batch._sign_change_rows
+    calls = []
+
+    def undecided(c, xmax):
+        x, und = real(c, xmax)
+        calls.append(int((~np.isnan(x)).sum()))
+        return x, und | ~np.isnan(x)            # every crossing found: left to the per-row
+
+    monkeypatch.setattr(batch, "_sign_change_rows", undecided)
+    slow = simulate_batch(cfg, ctl, scenario, params)
+    assert sum(calls) > 0                       # the vectorized search did find events
+    for i in range(3):
+        assert fast[i].events and len(fast[i].events) == len(slow[i].events)
+        _same_run(slow[i], fast[i], TOL[cfg.design.loop])
+        _same_run(_per_row(cfg, ctl, scenario, J[i], Fc[i], Fv[i]), fast[i],
+                  TOL[cfg.design.loop])
