@@ -17,7 +17,8 @@ within +-50 %, ``D`` s per sample (default 0.5):
    switch, in this process), as simulations per second: today's path.
 3. *Dask* -- the batched sweep of ``K`` samples (``--dask-samples``, default 2,000) on a
    ``distributed.LocalCluster`` of 1 and of 2 worker processes (one thread each), started
-   and warmed up before timing.
+   and warmed up before timing: wall time, the workers' own CPU seconds
+   (``time.process_time`` in each worker, before and after) and the load average.
 
 Wall time (``time.perf_counter``) and, for the in-process runs, this process's CPU time
 (``time.process_time``): on a loaded machine the CPU time is what one free core would take.
@@ -124,14 +125,29 @@ def run(args) -> dict:
     res["dask_samples"] = args.dask_samples
     for n in (1, 2):
         with distributed.LocalCluster(processes=True, n_workers=n, threads_per_worker=1,
-                                      dashboard_address=None) as cluster:
+                                      dashboard_address=None) as cluster, \
+                distributed.Client(cluster) as client:
             run_sweep(_spec(8, args.duration), scheduler=cluster.scheduler_address,
                       progress=False)                                       # warm-up
+            load = os.getloadavg()[0]
+            cpu0 = client.run(time.process_time)
             t0 = time.perf_counter()
             run_sweep(dspec, scheduler=cluster.scheduler_address, progress=False)
-            res[f"dask_{n}_workers_s"] = time.perf_counter() - t0
-            print(f"dask {n}: {res[f'dask_{n}_workers_s']:.1f} s", file=sys.stderr)
+            wall = time.perf_counter() - t0
+            cpu1 = client.run(time.process_time)
+            # The workers' own CPU seconds: what the sweep cost them, whatever else ran.
+            cpu = sum(cpu1[w] - cpu0[w] for w in cpu1)
+            res[f"dask_{n}_workers_s"] = wall
+            res[f"dask_{n}_workers_cpu_s"] = cpu
+            res[f"dask_{n}_workers_load"] = [load, os.getloadavg()[0]]
+            print(f"dask {n}: {wall:.1f} s wall, {cpu:.1f} s CPU in the workers, "
+                  f"load {load:.1f} -> {os.getloadavg()[0]:.1f}", file=sys.stderr)
     res["dask_scaling_2_over_1"] = res["dask_1_workers_s"] / res["dask_2_workers_s"]
+    # On 2 shared cores a second worker can only help as far as a core is free: the
+    # ratio of wall times beside the CPU the workers spent says how far it was.
+    res["dask_cpu_2_over_1"] = res["dask_2_workers_cpu_s"] / res["dask_1_workers_cpu_s"]
+    print(f"dask 2 workers over 1: {res['dask_scaling_2_over_1']:.2f}x wall "
+          f"(CPU {res['dask_cpu_2_over_1']:.2f}x of 1 worker's)", file=sys.stderr)
     res["machine"]["load_after"] = list(os.getloadavg())
     return res
 
