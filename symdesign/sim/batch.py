@@ -1194,19 +1194,27 @@ def _block_metrics(cfg, loop, T, *, i_ok, errors, b, blk, grids, starts, modes, 
                                      per_step, maps_of)
                   for k, i in enumerate(rows) if segments[i]}
             S = _mv(OUT[None, None], samples[R])                       # (g, n + 1, 5)
-            dense = np.concatenate([S[:, :-1, None, :], vals[:, :, :-1, :]],
-                                   axis=2).reshape(g, -1, 5)
-            dense = np.concatenate([dense, S[:, -1:]], axis=1)
-            dmode = np.concatenate([sample_modes[R][:, :-1, None], pmode[:, :, :-1]],
-                                   axis=2).reshape(g, -1)
-            dmode = np.concatenate([dmode, sample_modes[R][:, -1:]], axis=1)
+            # Only the series the metrics read, laid out as a trajectory's: the output,
+            # the command and the motor force u = F - d (elementwise, so the same bits
+            # as the trajectory's u computed after the layout).
+            yc = 0 if loop == "position" else 1
+
+            def laid(at_samples, within):
+                x = np.concatenate([at_samples[:, :-1, None], within[:, :, :-1]],
+                                   axis=2).reshape(len(at_samples), -1)
+                return np.concatenate([x, at_samples[:, -1:]], axis=1)
+
+            series = (laid(S[..., yc], vals[..., yc]), laid(S[..., 2], vals[..., 2]),
+                      laid(S[..., 3] - S[..., 4], vals[..., 3] - vals[..., 4]))
+            dmode = laid(sample_modes[R], pmode)
             if ne == 0:
-                tg, dg, mg = np.broadcast_to(tt, (g, L0)), dense, dmode
+                tg, mg = np.broadcast_to(tt, (g, L0)), dmode
+                yg, cg, ug = series
             else:
                 # np.insert's layout: the sorted event points before the dense points
                 # they precede, each row on its own.
                 L = L0 + ne
-                tg, dg = np.empty((g, L)), np.empty((g, L, 5))
+                tg, yg, cg, ug = (np.empty((g, L)) for _ in range(4))
                 mg = np.empty((g, L), dtype=dmode.dtype)
                 ins = np.zeros((g, L), dtype=bool)
                 for k, i in enumerate(rows):
@@ -1216,15 +1224,15 @@ def _block_metrics(cfg, loop, T, *, i_ok, errors, b, blk, grids, starts, modes, 
                            + np.arange(ne))
                     ins[k, pos] = True
                     tg[k, pos] = np.array(ev_t)[order]
-                    dg[k, pos] = np.array(ev_vals)[order]
+                    evv = np.array(ev_vals)[order]
+                    yg[k, pos], cg[k, pos], ug[k, pos] = evv[:, yc], evv[:, 2], evv[:, 3] - evv[:, 4]
                     mg[k, pos] = np.array(ev_modes, dtype=int)[order]
                 keep = ~ins
                 tg[keep] = np.broadcast_to(tt, (g, L0)).reshape(-1)
-                dg[keep] = dense.reshape(-1, 5)
+                for out, x in zip((yg, cg, ug), series):
+                    out[keep] = x.reshape(-1)
                 mg[keep] = dmode.reshape(-1)
-            y = dg[..., 0] if loop == "position" else dg[..., 1]
-            ms = metrics_rows(tg, reference_values(cfg, tg), y, dg[..., 2],
-                              dg[..., 3] - dg[..., 4], mg.astype(int), tk,
+            ms = metrics_rows(tg, reference_values(cfg, tg), yg, cg, ug, mg.astype(int), tk,
                               samples[R][:, :, y_index], [events[i] for i in rows], loop=loop,
                               **options)
             for i, m in zip(rows, ms):
