@@ -99,7 +99,8 @@ def metrics_rows(
     g = t.shape[0]
     if t.ndim != 2 or t.shape[1] < 2:
         raise ValueError(f"rows need a 2-D dense time of at least 2 points each, got {t.shape}")
-    if np.any(np.diff(t, axis=1) < 0):
+    d = np.diff(t, axis=1)
+    if np.any(d < 0):
         raise ValueError("trajectory dense time t must be non-decreasing")
     tk = np.broadcast_to(np.asarray(tk, dtype=float), np.shape(yk))
     yk = np.asarray(yk, dtype=float)
@@ -107,7 +108,6 @@ def metrics_rows(
     ae = np.abs(e)
     settle = _settling(t, r, y, kind, band)
     over = _overshoot(r, y, kind)
-    d = np.diff(t, axis=1)
     iae = (d * (ae[:, 1:] + ae[:, :-1]) / 2.0).sum(axis=1)
     tae = t * ae
     itae = (d * (tae[:, 1:] + tae[:, :-1]) / 2.0).sum(axis=1)
@@ -251,12 +251,18 @@ def _ripple(t, y, tk, yk) -> list:
     else:
         xa, xb = np.take(tk, j + offset), np.take(tk, jn + offset)
     yf = np.ascontiguousarray(yk).reshape(-1)
-    ya, yb = np.take(yf, j + offset), np.take(yf, jn + offset)
+    ya = np.take(yf, j + offset)
     with np.errstate(divide="ignore", invalid="ignore"):
-        slope = (yb - ya) / (xb - xa)
+        # The slope of each interval once, then read per point (the same division of
+        # the same numbers as per point: the same bits); a point at the last sample
+        # takes the last interval's, and its chord is ``ya`` below anyway.
+        per = (yk[:, 1:] - yk[:, :-1]) / (tk[:, 1:] - tk[:, :-1])
+        slope = np.take(np.ascontiguousarray(per).reshape(-1),
+                        np.minimum(j, n - 2) + (np.arange(g) * (n - 1))[:, None])
         chord = slope * (t - xa) + ya
         nan = np.isnan(chord)
         if nan.any():
+            yb = np.take(yf, jn + offset)
             again = slope * (t - xb) + yb
             again = np.where(np.isnan(again) & (ya == yb), ya, again)
             chord = np.where(nan, again, chord)
