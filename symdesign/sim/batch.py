@@ -10,13 +10,18 @@ row in its own friction mode:
   and the Taylor coefficients of the mode's event functions over the step, one product
   from the state, prove that no event falls in it (the bound of
   :meth:`~symdesign.sim.propagation.ModeMaps.certify`).
-* **Events are located per row.**  A row whose step may hold an event goes through
-  :meth:`~symdesign.sim.propagation.ModeMaps.first_event` for that step, with the
-  row's own maps, exactly as :func:`symdesign.sim.exact.simulate_coulomb` does.
+* **Events are located over rows.**  The rows whose step may hold an event are searched
+  together (:func:`_locate_rows`): the search of
+  :meth:`~symdesign.sim.propagation.ModeMaps.first_event` (Taylor parts, Bernstein
+  coefficients isolating a crossing, bisection and Newton's method) elementwise over
+  rows.  What it cannot decide goes through ``first_event`` with the row's own maps
+  from that point, exactly as :func:`symdesign.sim.exact.simulate_coulomb` does.
 * **A row's arithmetic does not depend on its batch.**  Every operation is elementwise
-  over rows, and the small matrix products are explicit sums in a fixed index order
-  (no BLAS call whose blocking depends on the batch size), so a row gives the same bits
-  whichever rows share its batch and however a sweep is chunked.
+  over rows or a product of one row's own arrays: the small matrix products are
+  ``numpy.matmul`` of stacks, one BLAS call per row with the same shapes for every row
+  (never one product across rows, whose blocking would depend on the batch size), and
+  products across rows are explicit sums in a fixed index order.  So a row gives the
+  same bits whichever rows share its batch and however a sweep is chunked.
 
 :func:`simulate_batch_metrics` gives each row's metrics instead of its trajectory (the
 same bits as :func:`~symdesign.sim.metrics.metrics` of it, read over rows by
@@ -31,7 +36,8 @@ law); a row outside it is ``None`` in the result, for the caller's per-row path.
 
 The result agrees with :func:`~symdesign.sim.exact.simulate` on the sampled outputs to
 about 1e-15 relative and has the same events; it is not bit-identical to it, whose
-products go through BLAS (``tests/sim/test_batch_simulation.py``).
+route through a step (stacked certify product, dyadic propagation) rounds differently
+(``tests/sim/test_batch_simulation.py``).
 
 Examples
 --------
