@@ -10,13 +10,18 @@ row in its own friction mode:
   and the Taylor coefficients of the mode's event functions over the step, one product
   from the state, prove that no event falls in it (the bound of
   :meth:`~symdesign.sim.propagation.ModeMaps.certify`).
-* **Events are located per row.**  A row whose step may hold an event goes through
-  :meth:`~symdesign.sim.propagation.ModeMaps.first_event` for that step, with the
-  row's own maps, exactly as :func:`symdesign.sim.exact.simulate_coulomb` does.
+* **Events are located over rows.**  The rows whose step may hold an event are searched
+  together (:func:`_locate_rows`): the search of
+  :meth:`~symdesign.sim.propagation.ModeMaps.first_event` (Taylor parts, Bernstein
+  coefficients isolating a crossing, bisection and Newton's method) elementwise over
+  rows.  What it cannot decide goes through ``first_event`` with the row's own maps
+  from that point, exactly as :func:`symdesign.sim.exact.simulate_coulomb` does.
 * **A row's arithmetic does not depend on its batch.**  Every operation is elementwise
-  over rows, and the small matrix products are explicit sums in a fixed index order
-  (no BLAS call whose blocking depends on the batch size), so a row gives the same bits
-  whichever rows share its batch and however a sweep is chunked.
+  over rows or a product of one row's own arrays: the small matrix products are
+  ``numpy.matmul`` of stacks, one BLAS call per row with the same shapes for every row
+  (never one product across rows, whose blocking would depend on the batch size), and
+  products across rows are explicit sums in a fixed index order.  So a row gives the
+  same bits whichever rows share its batch and however a sweep is chunked.
 
 :func:`simulate_batch_metrics` gives each row's metrics instead of its trajectory (the
 same bits as :func:`~symdesign.sim.metrics.metrics` of it, read over rows by
@@ -31,7 +36,8 @@ law); a row outside it is ``None`` in the result, for the caller's per-row path.
 
 The result agrees with :func:`~symdesign.sim.exact.simulate` on the sampled outputs to
 about 1e-15 relative and has the same events; it is not bit-identical to it, whose
-products go through BLAS (``tests/sim/test_batch_simulation.py``).
+route through a step (stacked certify product, dyadic propagation) rounds differently
+(``tests/sim/test_batch_simulation.py``).
 
 Examples
 --------
@@ -57,7 +63,13 @@ import numpy as np
 from symdesign.config import Config
 from symdesign.sim.controller import Controller, Gains, check_controller
 from symdesign.sim.dense import disturbance_row, reference_values
-from symdesign.sim.propagation import MAX_TAYLOR_LEVEL, ModeMaps
+from symdesign.sim.propagation import (
+    _BERNSTEIN_PARTS,
+    _BERNSTEIN_TOL,
+    MAX_TAYLOR_LEVEL,
+    ModeMaps,
+    _bernstein_matrix,
+)
 from symdesign.sim.row_metrics import metrics_rows
 from symdesign.sim.sampling import (
     N_STATE,
@@ -205,15 +217,26 @@ def coverage(cfg: Config, controller: Controller, scenario: Scenario) -> str | N
 # -------------------------------------------------- row-independent linear algebra
 
 def _mm(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A @ B`` over the last two axes, as an explicit sum in a fixed index order."""
-    acc = A[..., :, 0, None] * B[..., None, 0, :]
-    for i in range(1, A.shape[-1]):
-        acc = acc + A[..., :, i, None] * B[..., None, i, :]
-    return acc
+    """``A @ B`` over the last two axes: ``numpy.matmul`` of a stack, which multiplies
+    the stack's matrices one by one (one BLAS product of each row's own small matrices,
+    never a product across rows), so a row's bits do not depend on its batch."""
+    return np.matmul(A, B)
+
+
+def _mv_rows(A: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``A[i] @ z[i]`` of every row ``i`` (``A``: ``(g, ..., n)``, ``z``: ``(g, n)``; the
+    result ``(g, ...)``): one BLAS product per row, of that row's own arrays (the same
+    shape for every row), so a row's bits do not depend on its batch."""
+    g, n = z.shape
+    if not g:
+        return np.zeros(A.shape[:-1])
+    out = np.matmul(A.reshape(g, -1, n), z[:, :, None])
+    return out.reshape(A.shape[:-1])
 
 
 def _mv(A: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``A @ z`` (``A``: ``(..., m, n)``, ``z``: ``(..., n)``), explicit fixed-order sum."""
+    """``A @ z`` (``A``: ``(..., m, n)``, ``z``: ``(..., n)``), explicit fixed-order sum
+    (the dense output's products: the same bits however its rows and steps are gathered)."""
     acc = A[..., 0] * z[..., 0, None]
     for i in range(1, A.shape[-1]):
         acc = acc + A[..., i] * z[..., i, None]
@@ -279,13 +302,22 @@ class _RowMaps(ModeMaps):
         self.taylor = blk.taylor[m][i]
         TR = blk.TR[m][i]
         self.taylor_rows = TR
-        pw = np.empty((self.parts, n, n))
-        pw[0] = np.eye(n)
-        for j in range(1, self.parts):
-            pw[j] = part @ pw[j - 1]
-        self.part_rows = np.einsum("kfj,ijm->ikfm", TR, pw)
+        self._part, self._part_rows = part, None
         # (No certify product: the batch certifies its common steps itself, _certify.)
         self._k = np.arange(_DEGREE + 1, dtype=float)
+
+    @property
+    def part_rows(self) -> np.ndarray:
+        """The event functions' Taylor rows on every part, made on first use (a row's
+        maps that only propagate, for the dense output, never need them)."""
+        if self._part_rows is None:
+            n = self.n
+            pw = np.empty((self.parts, n, n))
+            pw[0] = np.eye(n)
+            for j in range(1, self.parts):
+                pw[j] = self._part @ pw[j - 1]
+            self._part_rows = np.einsum("kfj,ijm->ikfm", self.taylor_rows, pw)
+        return self._part_rows
 
     def _taylor_state(self, z: np.ndarray, x: float) -> np.ndarray:
         """The state ``x`` of a part after ``z``: the Taylor polynomial as one product with
@@ -405,8 +437,8 @@ def _free(TR: np.ndarray, P: np.ndarray, z: np.ndarray, parts: int) -> np.ndarra
     good = np.ones(len(z), dtype=bool)
     for i in range(parts):
         if i:
-            z = _mv(P, z)
-        Cf = _mv(TR, z[:, None, :])                        # (g, K + 1, nf)
+            z = _mv_rows(P, z)
+        Cf = _mv_rows(TR, z)                        # (g, K + 1, nf)
         acc = Cf[:, 0] + np.minimum(Cf[:, 1], 0.0)
         for k in range(2, Cf.shape[1]):
             acc = acc - np.abs(Cf[:, k])
@@ -630,25 +662,16 @@ def _simulate_block(cfg: Config, controller: Controller, scenario: Scenario,
                     continue
                 zs = z[sel]
                 ok = _certify(blk, m, sel, zs)
-                end = _mv(blk.phi[m][sel], zs)
+                end = _mv_rows(blk.phi[m][sel], zs)
                 if m == STICK:
                     end[:, V] = 0.0
                 new_z[sel] = end
                 slow[sel[~ok]] = True
             for i in pending:
                 slow[i] = active[i]
-            for i in np.nonzero(slow)[0]:
-                i = int(i)
-                try:
-                    new_z[i], left = _event_step(i, z[i].copy(), int(mode[i]), pending.pop(i, None),
-                                                 t, h, k, T, force, float(Fc[i]), maps_of,
-                                                 events[i], segments[i], mode, blk.level)
-                    if left is not None:
-                        pending[i] = left
-                except _NotCovered:
-                    covered[i] = active[i] = False
-                except SimulationError as exc:
-                    fail(i, exc)
+            _event_rows([int(i) for i in np.nonzero(slow)[0]], z, mode, pending, t, h, k, T,
+                        force, Fc, blk, maps_of, events, segments, new_z, covered, active,
+                        fail)
             pending = {i: o for i, o in pending.items() if active[i]}
             z = new_z
             big = active & ~(np.abs(z[:, :U + 1]).max(axis=1) <= blk.bound)
@@ -690,10 +713,85 @@ class _NotCovered(Exception):
     """One Taylor part does not cover a step of this row: the per-row path takes it."""
 
 
+def _event_rows(idx, z, mode, pending, t0, h, k, T, force, Fc, blk, maps_of, events,
+                segments, new_z, covered, active, fail) -> None:
+    """The step of the rows ``idx`` whose step may hold an event: their events located
+    together (:func:`_locate_rows`, rows of one mode, level and orders at a time), event
+    after event, until each row's step ends; a row the vectorized search cannot decide
+    goes through :func:`_event_step` from that point.  Sets ``new_z``, ``mode`` and
+    ``pending`` of each row, and appends its events and segments."""
+    level = blk.level
+    work = [(i, int(mode[i]), pending.pop(i, None), 0.0, z[i].copy()) for i in idx]
+    while work:
+        groups: dict = {}
+        for item in work:
+            i, m, orders = item[0], item[1], item[2]
+            groups.setdefault((m, int(level[m][i]), orders), []).append(item)
+        work = []
+        for (m, L, orders), items in groups.items():
+            if L < 0:
+                for item in items:
+                    covered[item[0]] = active[item[0]] = False
+                continue
+            rows = np.array([item[0] for item in items])
+            done = np.array([item[3] for item in items])
+            s, out, undecided = _locate_rows(blk, m, L, rows, np.stack([it[4] for it in items]),
+                                             h - done, orders, h)
+            for j, (i, _, _, d, zi) in enumerate(items):
+                if undecided[j]:
+                    try:
+                        new_z[i], left = _event_step(i, zi.copy(), m, orders, t0, h, k, T,
+                                                     force, float(Fc[i]), maps_of, events[i],
+                                                     segments[i], mode, level, done=d)
+                        if left is not None:
+                            pending[i] = left
+                    except _NotCovered:
+                        covered[i] = active[i] = False
+                    except SimulationError as exc:
+                        fail(i, exc)
+                    continue
+                zz = out[j].copy()
+                if np.isnan(s[j]):
+                    if m == STICK:
+                        zz[V] = 0.0
+                    new_z[i] = zz
+                    mode[i] = m
+                    continue
+                dn = d + float(s[j])
+                te = t0 + dn
+                zz[V] = 0.0
+                F = float(force @ zz)
+                if m == STICK:
+                    new = SLIP_FORWARD if F > 0 else SLIP_BACKWARD
+                    new_orders = (2,)
+                else:
+                    new = STICK if abs(F) <= Fc[i] else (SLIP_FORWARD if F > 0
+                                                         else SLIP_BACKWARD)
+                    new_orders = None if new == STICK else (1,)
+                events[i].append((te, m, new))
+                segments[i].setdefault(k, []).append((dn, zz, new))
+                try:
+                    check_chatter(events[i], te + T, te)
+                except SimulationError as exc:
+                    fail(i, exc)
+                    continue
+                if level[new][i] < 0:
+                    covered[i] = active[i] = False
+                    continue
+                if dn >= h:
+                    new_z[i] = zz
+                    mode[i] = new
+                    if new_orders is not None:
+                        pending[i] = new_orders
+                    continue
+                work.append((i, new, new_orders, dn, zz))
+
+
 def _event_step(i, z, mode, orders, t0, h, k, T, force, Fc, maps_of, events, segments,
-                modes_arr, level):
+                modes_arr, level, done=0.0):
     """One step of row ``i`` through the exact per-row event location (as
-    :func:`~symdesign.sim.exact.simulate_coulomb`); returns the state at its end."""
+    :func:`~symdesign.sim.exact.simulate_coulomb`), from ``done`` into it; returns the
+    state at its end."""
 
     def mode_at_rest(zz) -> int:
         F = float(force @ zz)
@@ -704,7 +802,7 @@ def _event_step(i, z, mode, orders, t0, h, k, T, force, Fc, maps_of, events, seg
     if level[mode][i] < 0:
         raise _NotCovered
     mm = maps_of(i, mode)
-    done, segs = 0.0, None
+    segs = None
     while True:
         s, zz, _ = mm.first_event(z, h - done, orders)
         orders = None
@@ -736,6 +834,201 @@ def _event_step(i, z, mode, orders, t0, h, k, T, force, Fc, maps_of, events, seg
             break
     modes_arr[i] = mode
     return z, orders                  # orders: an event exactly at the step's end
+
+
+
+# ------------------------------------------------------- event location over rows
+#
+# The rows of a step whose certificate fails are located together: the same search as
+# ModeMaps.first_event (part by part: the Taylor polynomials of the event functions, a
+# bound that clears a part, Bernstein coefficients that isolate a crossing, 16 bisections
+# and Newton's method), elementwise over rows in a fixed order.  What the vectorized
+# search cannot decide (a part that needs halving) goes to the per-row search, from that
+# point; the choice depends only on the row.
+
+def _horner_rows(c: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``sum_k c[:, k] x^k`` by Horner's rule from the highest degree (as ``_horner``:
+    the same roundings as the scalar code, row by row)."""
+    y = np.zeros(len(x))
+    for k in range(c.shape[1] - 1, -1, -1):
+        y = y * x + c[:, k]
+    return y
+
+
+def _rowsum(x: np.ndarray) -> np.ndarray:
+    """``x.sum(axis=1)`` as an explicit sum in a fixed order (row by row the same)."""
+    acc = x[:, 0].copy()
+    for k in range(1, x.shape[1]):
+        acc = acc + x[:, k]
+    return acc
+
+
+def _sign_change_rows(c: np.ndarray, xmax: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`~symdesign.sim.propagation._first_sign_change` of each row of ``c`` on
+    ``(0, xmax]``: ``(x, undecided)``, ``x`` NaN where there is no crossing; an undecided
+    row (a part that needs halving, a polished root that fails its check) takes the
+    per-row search."""
+    g, n = c.shape
+    x = np.full(g, np.nan)
+    undecided = ~np.isfinite(c).all(axis=1)
+    ac = np.abs(c)
+    scale = ac.max(axis=1)
+    keep = ac > 1e-30 * scale[:, None]
+    any_keep = keep.any(axis=1) & (scale > 0.0) & ~undecided
+    last = n - 1 - np.argmax(keep[:, ::-1], axis=1)          # the last kept coefficient
+    first = c[np.arange(g), np.argmax(keep, axis=1)]
+    todo = any_keep & ~(first < 0.0)
+    x[any_keep & (first < 0.0)] = 0.0                        # negative at once
+    for deg in np.unique(last[todo]):
+        rows = np.nonzero(todo & (last == deg))[0]
+        if deg == 0:
+            continue                                         # a positive constant
+        cc = c[rows, : deg + 1]
+        xm = xmax[rows]
+        pw = xm[:, None] ** np.arange(1, deg + 1)[None, :]
+        quick = (cc[:, 0] > 0.0) & (cc[:, 0] - _rowsum(np.abs(cc[:, 1:]) * pw) > 0.0)
+        a = cc * np.concatenate([np.ones((len(rows), 1)), pw], axis=1)
+        tol = _BERNSTEIN_TOL * _rowsum(np.abs(a))
+        B = _bernstein_matrix(int(deg))
+        b = a[:, 0, None] * B[None, :, 0]
+        for k in range(1, deg + 1):
+            b = b + a[:, k, None] * B[None, :, k]
+        positive = b.min(axis=1) > tol
+        go = ~quick & ~positive
+        if not go.any():
+            continue
+        r2 = np.nonzero(go)[0]
+        parts = b[r2].reshape(len(r2), _BERNSTEIN_PARTS, deg + 1)
+        t2 = tol[r2, None]
+        low = parts.min(axis=2) <= t2                        # parts that may hold a zero
+        j = np.argmax(low, axis=1)
+        pb = parts[np.arange(len(r2)), j]
+        signs = pb > t2
+        clean = ((pb[:, 0] > tol[r2]) & (pb[:, -1] < -tol[r2])
+                 & ~(np.abs(pb) <= t2).any(axis=1)
+                 & ((signs[:, 1:] != signs[:, :-1]).sum(axis=1) == 1))
+        undecided[rows[r2[~clean]]] = True
+        r3 = r2[clean]
+        if not len(r3):
+            continue
+        c3, x3 = cc[r3], xm[r3]
+        width = 1.0 / _BERNSTEIN_PARTS
+        lo_t = j[clean] * width
+        lo, hi = lo_t * x3, (lo_t + width) * x3
+        for _ in range(16):                                  # as _bisect
+            mid = 0.5 * (lo + hi)
+            up = _horner_rows(c3, mid) > 0.0
+            lo = np.where(up, mid, lo)
+            hi = np.where(up, hi, mid)
+        xr = 0.5 * (lo + hi)
+        dc = c3[:, 1:] * np.arange(1, deg + 1)[None, :]
+        going = np.ones(len(r3), dtype=bool)
+        for _ in range(8):                                   # as _polish
+            p = _horner_rows(c3, xr)
+            dp = _horner_rows(dc, xr)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = p / dp
+            going &= (dp != 0.0) & np.isfinite(step)
+            xr = np.where(going, xr - step, xr)
+            going &= ~(np.abs(step) <= 1e-16 * np.maximum(np.abs(xr), 1e-300))
+            if not going.any():
+                break
+        inside = (0.0 < xr) & (xr <= x3 * (1 + 1e-12))
+        eta = np.maximum(1e-9 * xr, 1e-15)
+        ok = (inside & (_horner_rows(c3, np.maximum(xr - eta, 0.0)) > 0.0)
+              & (0.0 >= _horner_rows(c3, xr + eta)))
+        dest = rows[r3]
+        x[dest[ok]] = np.minimum(xr, x3)[ok]
+        undecided[dest[~ok]] = True
+    return x, undecided
+
+
+def _taylor_rows_state(taylor: np.ndarray, z: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``sum_k x^k (taylor_k z)`` of each row (explicit sums in a fixed order)."""
+    Tz = _mv_rows(taylor, z)                          # (g, K + 1, n)
+    w = np.power(x[:, None], np.arange(Tz.shape[1], dtype=float)[None, :])
+    acc = w[:, 0, None] * Tz[:, 0]
+    for k in range(1, Tz.shape[1]):
+        acc = acc + w[:, k, None] * Tz[:, k]
+    return acc
+
+
+def _locate_rows(blk: _Block, m: int, L: int, rows: np.ndarray, Z: np.ndarray,
+                 length: np.ndarray, orders: tuple | None, h: float):
+    """:meth:`~symdesign.sim.propagation.ModeMaps.first_event` of every row of ``rows``
+    (mode ``m``, Taylor level ``L``, states ``Z``, search lengths ``length``, the same
+    ``orders``) at once: ``(s, z, undecided)``, ``s`` NaN where no event falls (``z``
+    the state at ``length``, else at the event)."""
+    g = len(rows)
+    parts = 2**L
+    dT = h / 2.0**L
+    full = np.minimum(np.floor(length / dT), parts)
+    full = np.where(full * dT > length, full - 1, full)
+    rest = (length - full * dT) / dT
+    last = np.where(rest <= 1e-15, 0.0, rest)
+    count = full + (last > 0.0)
+    TR, part_map, taylor = blk.TR[m][rows], blk.phi_part[m][rows], blk.taylor[m][rows]
+    nf = TR.shape[2]
+    deflate = orders is not None and any(orders)
+    s = np.full(g, np.nan)
+    out = np.empty_like(Z)
+    undecided = np.zeros(g, dtype=bool)
+    open_ = count > 0
+    zi = Z.copy()
+    kk = np.arange(_DEGREE + 1, dtype=float)
+    for i in range(int(count.max()) if g else 0):
+        idx = np.nonzero(open_ & (count > i))[0]
+        if not len(idx):
+            break
+        zc = zi[idx]
+        xmax = np.where(i < full[idx], 1.0, last[idx])
+        coef = _mv_rows(TR[idx], zc)                  # (p, K + 1, nf)
+        Cw = coef * (xmax[:, None] ** kk[None, :])[:, :, None]
+        lb = Cw[:, 0] + np.minimum(Cw[:, 1], 0.0)
+        for k in range(2, Cw.shape[1]):
+            lb = lb - np.abs(Cw[:, k])
+        search = lb.min(axis=1) <= 0.0
+        if deflate and i == 0:
+            search[:] = True
+        sr = np.nonzero(search)[0]
+        if len(sr):
+            best = np.full(len(sr), np.nan)
+            und = np.zeros(len(sr), dtype=bool)
+            for f in range(nf):
+                c = coef[sr, :, f]
+                mo = orders[f] if (orders is not None and i == 0) else 0
+                if mo:
+                    c = c[:, mo:]
+                xf, uf = _sign_change_rows(c, xmax[sr])
+                und |= uf
+                better = ~np.isnan(xf) & (np.isnan(best) | (xf < best))
+                best = np.where(better, xf, best)
+            hit = ~und & ~np.isnan(best)
+            gi = idx[sr]
+            undecided[gi[und]] = True
+            open_[gi[und]] = False
+            hi_ = gi[hit]
+            if len(hi_):
+                s[hi_] = (i + best[hit]) * dT
+                out[hi_] = _taylor_rows_state(taylor[hi_], zi[hi_], best[hit])
+                open_[hi_] = False
+        # The rows still open go on to their next part (or end within this one).
+        nxt = idx[open_[idx]]
+        if len(nxt):
+            whole = i < full[nxt]
+            zi[nxt[whole]] = _mv_rows(part_map[nxt[whole]], zi[nxt[whole]])
+            part_end = nxt[~whole]
+            if len(part_end):
+                out[part_end] = _taylor_rows_state(taylor[part_end], zi[part_end],
+                                                   rest[part_end])
+    done = open_ & np.isnan(s)
+    at_h = done & (length == h)
+    out[at_h] = _mv_rows(blk.phi[m][rows[at_h]], Z[at_h])
+    plain = done & ~at_h & (last == 0.0)
+    out[plain] = zi[plain]
+    zero = count == 0
+    out[zero] = Z[zero]
+    return s, out, undecided
 
 
 # ------------------------------------------------------------------- dense output
@@ -777,26 +1070,27 @@ def _grids(blk: _Block, *, mode_set, force, d_row, hd: float, per_step: int) -> 
 
 def _dense_values(grids: dict, starts: np.ndarray, modes: np.ndarray, per_step: int) -> np.ndarray:
     """The dense outputs at the grid points of every step from the state at its start:
-    ``(b, n_steps, per_step, 5)``."""
+    ``(b, n_steps, per_step, 5)``.
+
+    Per mode a row's whole grid times all its step starts is one BLAS product of that
+    row's own arrays (the same shapes for every row), then the steps in that mode are
+    kept: a row's bits depend neither on the rows beside it nor on their modes."""
     b, n_steps, _ = starts.shape
     dyn = grids["DYN"]
-    moving = np.zeros((b, n_steps, per_step, len(dyn)))
+    d = len(dyn)
+    moving = np.zeros((b, n_steps, per_step, d))
+    Zt = None
     for m in _MODES:
         if m not in grids:
             continue
         sel = modes == m
-        rows, steps = np.nonzero(sel)
-        if not len(rows):
+        if not sel.any():
             continue
-        if 2 * len(rows) > sel.size:
-            # Most steps: every step at once, then the mode's ones kept (the same sums in
-            # the same order as the gathered form below, so the same bits).
-            full = _mv(grids[m][:, None, 1:], starts[:, :, None, :])   # (b, n_steps, per_step, dyn)
-            moving[sel] = full[sel]
-            continue
-        Z = starts[rows, steps]                        # (p, n)
-        for j in range(per_step):
-            moving[rows, steps, j] = _mv(grids[m][rows, j + 1], Z)
+        if Zt is None:
+            Zt = np.ascontiguousarray(starts.transpose(0, 2, 1))         # (b, n, n_steps)
+        G = np.ascontiguousarray(grids[m][:, 1:]).reshape(b, per_step * d, N_STATE)
+        full = np.matmul(G, Zt).reshape(b, per_step, d, n_steps)
+        moving[sel] = full.transpose(0, 3, 1, 2)[sel]
     vals = np.zeros((b, n_steps, per_step, 5))
     vals[..., dyn] = moving
     vals[..., 2] = starts[:, :, None, C]               # the held command
@@ -910,19 +1204,27 @@ def _block_metrics(cfg, loop, T, *, i_ok, errors, b, blk, grids, starts, modes, 
                                      per_step, maps_of)
                   for k, i in enumerate(rows) if segments[i]}
             S = _mv(OUT[None, None], samples[R])                       # (g, n + 1, 5)
-            dense = np.concatenate([S[:, :-1, None, :], vals[:, :, :-1, :]],
-                                   axis=2).reshape(g, -1, 5)
-            dense = np.concatenate([dense, S[:, -1:]], axis=1)
-            dmode = np.concatenate([sample_modes[R][:, :-1, None], pmode[:, :, :-1]],
-                                   axis=2).reshape(g, -1)
-            dmode = np.concatenate([dmode, sample_modes[R][:, -1:]], axis=1)
+            # Only the series the metrics read, laid out as a trajectory's: the output,
+            # the command and the motor force u = F - d (elementwise, so the same bits
+            # as the trajectory's u computed after the layout).
+            yc = 0 if loop == "position" else 1
+
+            def laid(at_samples, within):
+                x = np.concatenate([at_samples[:, :-1, None], within[:, :, :-1]],
+                                   axis=2).reshape(len(at_samples), -1)
+                return np.concatenate([x, at_samples[:, -1:]], axis=1)
+
+            series = (laid(S[..., yc], vals[..., yc]), laid(S[..., 2], vals[..., 2]),
+                      laid(S[..., 3] - S[..., 4], vals[..., 3] - vals[..., 4]))
+            dmode = laid(sample_modes[R], pmode)
             if ne == 0:
-                tg, dg, mg = np.broadcast_to(tt, (g, L0)), dense, dmode
+                tg, mg = np.broadcast_to(tt, (g, L0)), dmode
+                yg, cg, ug = series
             else:
                 # np.insert's layout: the sorted event points before the dense points
                 # they precede, each row on its own.
                 L = L0 + ne
-                tg, dg = np.empty((g, L)), np.empty((g, L, 5))
+                tg, yg, cg, ug = (np.empty((g, L)) for _ in range(4))
                 mg = np.empty((g, L), dtype=dmode.dtype)
                 ins = np.zeros((g, L), dtype=bool)
                 for k, i in enumerate(rows):
@@ -932,15 +1234,15 @@ def _block_metrics(cfg, loop, T, *, i_ok, errors, b, blk, grids, starts, modes, 
                            + np.arange(ne))
                     ins[k, pos] = True
                     tg[k, pos] = np.array(ev_t)[order]
-                    dg[k, pos] = np.array(ev_vals)[order]
+                    evv = np.array(ev_vals)[order]
+                    yg[k, pos], cg[k, pos], ug[k, pos] = evv[:, yc], evv[:, 2], evv[:, 3] - evv[:, 4]
                     mg[k, pos] = np.array(ev_modes, dtype=int)[order]
                 keep = ~ins
                 tg[keep] = np.broadcast_to(tt, (g, L0)).reshape(-1)
-                dg[keep] = dense.reshape(-1, 5)
+                for out, x in zip((yg, cg, ug), series):
+                    out[keep] = x.reshape(-1)
                 mg[keep] = dmode.reshape(-1)
-            y = dg[..., 0] if loop == "position" else dg[..., 1]
-            ms = metrics_rows(tg, reference_values(cfg, tg), y, dg[..., 2],
-                              dg[..., 3] - dg[..., 4], mg.astype(int), tk,
+            ms = metrics_rows(tg, reference_values(cfg, tg), yg, cg, ug, mg.astype(int), tk,
                               samples[R][:, :, y_index], [events[i] for i in rows], loop=loop,
                               **options)
             for i, m in zip(rows, ms):
