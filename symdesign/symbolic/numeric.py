@@ -167,12 +167,40 @@ def _sqrt_abs(w: np.ndarray) -> np.ndarray:
     return np.sqrt(r, out=r) if w.ndim else np.sqrt(r)
 
 
+#: The last array call of :func:`_coshsqrt_num`: copies of ``(w, s, value)``.
+_LAST_COSHSQRT: tuple | None = None
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two float arrays have the same shape and the same bits in every element."""
+    return (a.shape == b.shape and a.dtype == b.dtype == np.float64
+            and bool(np.array_equal(a.view(np.int64), b.view(np.int64))))
+
+
 def _coshsqrt_num(w, s=0.0):
     """``e^s cosh(sqrt(w))`` (``e^s cos(sqrt(-w))`` for ``w < 0``).
 
     Only the branches some element needs are computed (the same operations per element
-    as computing both and selecting)."""
+    as computing both and selecting).  On arrays the value of the last call is reused
+    when ``w`` and ``s`` have the same bits (the evaluators take ``coshsqrt`` of the
+    pole pair once for ``Dp`` and once inside the first divided difference: the same
+    numbers), as a new array: each caller gets its own."""
+    global _LAST_COSHSQRT
     w, s = np.broadcast_arrays(_f(w), _f(s))
+    last = _LAST_COSHSQRT
+    if w.ndim and w.size >= _MEMO_MIN and last is not None and _same_bits(w, last[0]) and _same_bits(s, last[1]):
+        return last[2].copy()
+    value = _coshsqrt_value(w, s)
+    if w.ndim and w.size >= _MEMO_MIN and type(value) is np.ndarray and value.shape == w.shape:
+        _LAST_COSHSQRT = (w.copy(), s.copy(), value.copy())
+    return value
+
+
+#: Arrays of fewer elements are not memoized (comparing costs about what it saves).
+_MEMO_MIN = 1024
+
+
+def _coshsqrt_value(w, s):
     s = _held(s, w)
     r = _sqrt_abs(w)
     pos = w >= 0
@@ -379,11 +407,11 @@ def _cubicroot_num(a2, a1, a0):
 def _polished(r, a2, a1, a0):
     """Newton from ``r`` (non-finite starts from 0), and the residual relative to the size of
     the cubic's terms at the root."""
-    r = _newton(np.where(np.isfinite(r), r, 0.0), a2, a1, a0)
+    r, fr = _newton(np.where(np.isfinite(r), r, 0.0), a2, a1, a0, residual=True)
     ar = np.abs(r)
     with np.errstate(all="ignore"):
-        f = np.abs(((r + a2) * r + a1) * r + a0) / (((ar + np.abs(a2)) * ar + np.abs(a1)) * ar
-                                                    + np.abs(a0) + 1e-300)
+        # |fr| is |((r + a2) r + a1) r + a0| at the polished root, from Newton's own Horner form.
+        f = np.abs(fr) / (((ar + np.abs(a2)) * ar + np.abs(a1)) * ar + np.abs(a0) + 1e-300)
     return r, f
 
 
@@ -397,22 +425,27 @@ def _horner3(x: np.ndarray, c2, c1, c0) -> np.ndarray:
     return f
 
 
-def _newton(r, a2, a1, a0, steps: int = 6):
+def _newton(r, a2, a1, a0, steps: int = 6, residual: bool = False):
     """Guarded Newton polish of a root of the cubic: the ZOH forms need a small residual.
 
     An element whose step is refused is left where it is: its next step would be the same
-    and be refused again, so the following steps run on the elements still moving only."""
+    and be refused again, so the following steps run on the elements still moving only.
+    The cubic at a taken step's point is the next step's value there (the same Horner
+    form of the same numbers), so it is evaluated once per point.  With ``residual``,
+    also returns the cubic ``((r + a2) r + a1) r + a0`` at the returned ``r``."""
     r = np.array(r, dtype=float)
     flat = r.reshape(-1)
     cs = [np.broadcast_to(c, r.shape).reshape(-1) for c in (a2, a1, a0)]
+    with np.errstate(all="ignore"):
+        res = _horner3(flat, *cs)                # the cubic at every element's point
     idx = None                                   # every element
+    f = res
     for _ in range(steps):
         x = flat if idx is None else flat[idx]
         c2, c1, c0 = cs if idx is None else (c[idx] for c in cs)
         # The Horner forms ((x + c2) x + c1) x + c0 and (3x + 2 c2) x + c1, accumulated in
         # place (the same operations in the same order: the same numbers).
         with np.errstate(all="ignore"):
-            f = _horner3(x, c2, c1, c0)
             df = 3.0 * x
             df += 2.0 * c2
             df *= x
@@ -424,14 +457,15 @@ def _newton(r, a2, a1, a0, steps: int = 6):
                 step = np.where(nonzero, f / np.where(nonzero, df, 1.0), 0.0)
             cand = x - step
             fc = _horner3(cand, c2, c1, c0)
-        np.abs(fc, out=fc)
-        take = np.isfinite(cand) & (fc < np.abs(f))
+        take = np.isfinite(cand) & (np.abs(fc) < np.abs(f))
         moved = np.flatnonzero(take) if idx is None else idx[take]
         if moved.size == 0:
             break
         flat[moved] = cand[take]
+        f = fc[take]
+        res[moved] = f
         idx = moved
-    return r
+    return (r, res.reshape(r.shape)) if residual else r
 
 
 def _series_scalar(nodes: list[complex]) -> complex:
