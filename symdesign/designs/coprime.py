@@ -219,16 +219,30 @@ def poly_roots(p: np.ndarray) -> np.ndarray:
 def roots_apart(a: np.ndarray, b: np.ndarray, far: float) -> np.ndarray:
     """Per row, whether every root ``x`` of ``a`` is at least ``far max(1, |x|)`` from every
     root of ``b`` (the closed-form roots of :func:`poly_roots`)."""
-    ar, ai = _roots_ri(a)
-    br, bi = _roots_ri(b)
+    # Roots as contiguous columns; a column of imaginary parts that is all zero (a real
+    # root, or the roots q = 0) is None: its products are zeros and add nothing.
+    cols = lambda m: [np.ascontiguousarray(c) for c in m.T]  # noqa: E731
+    ar, ai = map(cols, _roots_ri(a))
+    br, bi = map(cols, _roots_ri(b))
+    ai = [y if y.any() else None for y in ai]
+    bi = [y if y.any() else None for y in bi]
     ok = np.ones(a.shape[0], dtype=bool)
     with np.errstate(invalid="ignore"):
-        for i in range(ar.shape[1]):
-            x, y = ar[:, i], ai[:, i]
-            thr = far * far * np.maximum(1.0, x * x + y * y)
-            for j in range(br.shape[1]):
-                dx, dy = x - br[:, j], y - bi[:, j]
-                ok &= dx * dx + dy * dy >= thr
+        for x, y in zip(ar, ai):
+            # far^2 max(1, x^2 + y^2), the same products and sums accumulated in place.
+            thr = x * x
+            if y is not None:
+                thr += y * y
+            np.maximum(thr, 1.0, out=thr)
+            thr *= far * far
+            for u, v in zip(br, bi):
+                d = x - u
+                d *= d
+                if y is not None or v is not None:
+                    e = (0.0 if y is None else y) - (0.0 if v is None else v)
+                    e *= e
+                    d += e
+                ok &= d >= thr
     return ok
 
 
