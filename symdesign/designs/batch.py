@@ -56,7 +56,32 @@ BATCH_PARAMETERS = tuple(a for a in ARGUMENTS if a != "wn_spec")   # wn_spec fol
 _ACHIEVED_BLOCK = 256
 #: Rows the closed forms are evaluated on at once: the temporaries of a block stay in the
 #: cache (every operation is element by element, so the numbers do not depend on it).
-_BLOCK = 16384
+#: 15872 rows (124 KiB a column) rather than 16384 (128 KiB): glibc serves requests of
+#: 128 KiB and more by a fresh ``mmap`` until its threshold has moved up, and each page
+#: of a fresh mapping is a page fault.
+_BLOCK = 15872
+#: Bytes of the one array :func:`_keep_heap` allocates and frees (just under glibc's
+#: largest dynamic mmap threshold, 32 MiB on 64-bit systems).
+_HEAP_PROBE = 32_000_000
+_heap_kept = False
+
+
+def _keep_heap() -> None:
+    """Once per process: let freed block temporaries stay in the C heap.
+
+    glibc returns the top of its heap to the system when more than its trim threshold
+    (128 KiB at start) is free there, so every block's temporaries, freed at the block's
+    end, came back as fresh pages: a page fault per 4 KiB (about 5 us each on the
+    virtual machine these were measured on, 20-30 % of a velocity batch). Freeing a
+    mapped allocation larger than the current threshold raises it, and the trim
+    threshold to twice it (glibc's documented dynamic threshold, what any program that
+    frees a large numpy array triggers). One ``numpy.empty`` of 32 MB, never written,
+    does that once; elsewhere it is an allocation and a free, and changes nothing."""
+    global _heap_kept
+    if not _heap_kept:
+        _heap_kept = True
+        del_me = np.empty(_HEAP_PROBE, dtype=np.uint8)
+        del del_me
 
 
 def _column(value: Any, n: int) -> np.ndarray:
@@ -347,6 +372,8 @@ def batch_design(cfg: Config, params: Mapping[str, Any] | None = None, *,
                           "remove the limits, or design each parameter set with symdesign.design")
     der = derivation or derive(cfg.structure())
     numbers, evaluated, n = _parameters(cfg, params or {})
+    if n > _BLOCK:
+        _keep_heap()
     varied = sorted(params or {})
 
     def describe(i: int) -> str:
