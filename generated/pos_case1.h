@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 1a727164f493802725b9999c77a57241aa4a8c671d2830fe857ac1986909b534.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: f77e05cca4253fa74cb07a4698f33567cf6f65c48fd02eeb7b8b73677544b1ab.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

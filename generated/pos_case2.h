@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 2f01e8c3b8098c2d0b3a62923fa69f6ce02360c11c60514dd6bfb5c4bcf5ba1d.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: 233a9778fbdc7a93abffc8500d8586b182d258c92b0824b23ca1c4d83b67d7de.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 48b18c2058cbecb6af5ecf3a47378345486284c0f3ba1a45130138d41f08dc73.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: 56dc1aa52c3ab3e8e58bf133355c320e413d60f4c68848f077175e75797d083c.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 48b18c2058cbecb6af5ecf3a47378345486284c0f3ba1a45130138d41f08dc73.
+Derivation hash: 427e68bf27a31f3f; spec hash: 56dc1aa52c3ab3e8e58bf133355c320e413d60f4c68848f077175e75797d083c.
 
 Design parameters::
 

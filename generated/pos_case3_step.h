@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 4c5cb375897b177482acec52df09a2dce2e5a18db1fdd6cf16f4f0747234957a.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: e61958a4140a79f2db5f1610869ba48ea894e8b202616cdc6150c94bf02b2b92.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

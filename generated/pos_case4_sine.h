@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: f5faebbb30bc91220195031269297c8b774b001e4fd8b11fe81ebd50b323f478.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: 4ca9a91f71a7687c0c181637cc55e2c9ef6a9bf8a408d0025039c3d3699f94e3.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

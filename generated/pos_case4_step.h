@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 35e856e7e8bf2af2789f45c4ecdb28e2bc21274d022d86686154957184b210f0.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: 4b7a29be5c6d87def8a027ac6ef6213f8273374e8532ce12028c9f1dba3417f9.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 747085ad70743390b3ac59912f615eb6e9e6e6999fbb001c8e3d0a57af51cd1c.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: 80660934d4ae29ed6dc76453f88443b5d079c5970ba543bf67d811c901ff5146.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 85bbad8c2931c271c06e381455a1f20e06cfd6ebdcc4616038cac0584c2cc5ab.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: cb4c2ed4ac01f586c8bd6c76343cccdd0344d0d00e71cbb31a39a31f08f6a89d.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 24af133000e5b25425d536d5d862d39a6d2882d9af10cc2c770914c54acb2eef.
+ * Derivation hash: 427e68bf27a31f3f; spec hash: fabf5097b82c48c2a4d900d5a8729f7771acbfdd787020814756e990a40d6387.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H
