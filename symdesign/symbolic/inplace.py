@@ -11,6 +11,13 @@ a number or a float array of its shape, so the values and types are those of the
 source bit for bit: an element-wise IEEE operation rounds the same whether its output
 is new or an input.  Powers are left as printed.
 
+Before that, :func:`share` computes once what the printed source computes several times:
+an arithmetic subexpression (operators on names and constants only) that occurs more
+than once in a function of assignments is assigned to a new name before its first use.
+The same operations on the same operands in the same order give the same numbers, and
+the expanded deadbeat polynomials repeat many products (``Dp_1*Dp_2*Np_1`` heads several
+terms): about a fifth of the position loop's ``outer()`` operations.
+
 Examples
 --------
 >>> import numpy as np
@@ -111,12 +118,109 @@ class _Rewriter(ast.NodeTransformer):
 
 
 def rewrite(source: str) -> str:
-    """``source`` with its operations on temporaries done in place (see the module).
+    """``source`` with its repeated subexpressions shared (:func:`share`) and its
+    operations on temporaries done in place (see the module).
 
     Examples
     --------
     >>> rewrite("x = a*b*c - d")
     'x = _ip_lsub(_ip_lmul(a * b, c), d)'
     """
-    tree = ast.fix_missing_locations(_Rewriter().visit(ast.parse(source)))
+    tree = ast.fix_missing_locations(_Rewriter().visit(ast.parse(share(source))))
     return ast.unparse(tree)
+
+
+#: Node types an arithmetic subexpression :func:`share` may take consists of.
+_PURE = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Constant, ast.Attribute, ast.operator, ast.unaryop,
+         ast.expr_context)
+#: Node types whose presence makes :func:`share` leave a function alone (evaluation
+#: that is conditional, deferred or repeated).
+_LAZY = (ast.IfExp, ast.BoolOp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictComp,
+         ast.GeneratorExp, ast.NamedExpr, ast.Await, ast.Yield, ast.YieldFrom)
+_SHARED = "_ip_s"
+
+
+def _shareable(node: ast.AST) -> bool:
+    return (isinstance(node, (ast.BinOp, ast.UnaryOp)) and all(isinstance(n, _PURE) for n in ast.walk(node))
+            and any(isinstance(n, ast.Name) for n in ast.walk(node)))
+
+
+def _straight(fn: ast.FunctionDef) -> bool:
+    """Whether ``fn`` is assignments to distinct names that are not its arguments, then
+    returns: what :func:`share` can insert assignments into."""
+    args = {a.arg for a in fn.args.args + fn.args.kwonlyargs + fn.args.posonlyargs}
+    seen: set[str] = set()
+    for st in fn.body:
+        if isinstance(st, ast.Assign):
+            if len(st.targets) != 1 or not isinstance(st.targets[0], ast.Name):
+                return False
+            name = st.targets[0].id
+            if name in seen or name in args:
+                return False
+            seen.add(name)
+        elif not isinstance(st, ast.Return):
+            return False
+    return not any(isinstance(n, _LAZY) for n in ast.walk(fn))
+
+
+class _Replace(ast.NodeTransformer):
+    """Replaces the nodes whose ids are ``targets`` by the name ``name``."""
+
+    def __init__(self, targets: set[int], name: str):
+        self.targets, self.name = targets, name
+
+    def visit(self, node: ast.AST) -> ast.AST:
+        if id(node) in self.targets:
+            return ast.copy_location(ast.Name(self.name, ast.Load()), node)
+        return super().visit(node)
+
+
+def _share_function(fn: ast.FunctionDef, taken: set[str]) -> None:
+    count = 0
+    while True:
+        occurrences: dict[str, list[ast.AST]] = {}
+        for node in ast.walk(fn):
+            if _shareable(node):
+                occurrences.setdefault(ast.dump(node), []).append(node)
+        repeated = [nodes for nodes in occurrences.values() if len(nodes) > 1]
+        if not repeated:
+            return
+        # The largest repeated subexpression first (its parts then occur inside it only).
+        nodes = max(repeated, key=lambda ns: sum(1 for _ in ast.walk(ns[0])))
+        while f"{_SHARED}{count}" in taken:
+            count += 1
+        name = f"{_SHARED}{count}"
+        taken.add(name)
+        targets = {id(n) for n in nodes}
+        first = next(i for i, st in enumerate(fn.body)
+                     if any(id(n) in targets for n in ast.walk(st)))
+        expr = nodes[0]
+        replace = _Replace(targets, name)
+        fn.body[first:] = [replace.visit(st) for st in fn.body[first:]]
+        fn.body.insert(first, ast.Assign([ast.Name(name, ast.Store())], expr, lineno=0))
+
+
+def share(source: str) -> str:
+    """``source`` with each arithmetic subexpression that a function of assignments
+    computes more than once computed once, into a new name (``_ip_s0``, ...), just before
+    the first statement that uses it.
+
+    Only operators on names and constants are shared (no calls), and only in functions
+    whose bodies are assignments to distinct names and returns, with nothing evaluated
+    conditionally: there, the value of such a subexpression is the same wherever it
+    occurs, and computing it earlier changes nothing but when.
+
+    Examples
+    --------
+    >>> print(share("def f(a, b, c):\\n    x = a*b*c\\n    return x + a*b"))
+    def f(a, b, c):
+        _ip_s0 = a * b
+        x = _ip_s0 * c
+        return x + _ip_s0
+    """
+    tree = ast.parse(source)
+    taken = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    for fn in tree.body:
+        if isinstance(fn, ast.FunctionDef) and _straight(fn):
+            _share_function(fn, taken)
+    return ast.unparse(ast.fix_missing_locations(tree))

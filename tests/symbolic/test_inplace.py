@@ -78,3 +78,35 @@ def test_evaluator_in_place_equals_plain(loop):
                 vals = w[k] if isinstance(w[k], list) else [w[k]]
                 gots = g[k] if isinstance(g[k], list) else [g[k]]
                 assert all(_same(x, y) for x, y in zip(vals, gots)), (fn, k)
+
+
+def test_share_computes_a_repeated_subexpression_once():
+    from symdesign.symbolic.inplace import share
+    src = "def f(a, b, c):\n    x = a*b*c + (a - b)\n    y = (a - b)*a*b\n    return [x, y, a*b*c]\n"
+    out = share(src)
+    assert out.count("a * b * c") == 1 and out.count("a - b") == 1
+    plain, fast = _both(src)
+    a, b, c = (np.random.default_rng(5).normal(size=33) for _ in range(3))
+    assert all(_same(x, y) for x, y in zip(plain(a, b, c), fast(a, b, c)))
+
+
+@pytest.mark.parametrize("body", [
+    "    x = a*b if c else a*b\n    return x\n",              # conditional evaluation
+    "    x = a*b\n    x = x + a*b\n    return x\n",             # a name assigned twice
+    "    a = a*b\n    return a*b\n",                           # an argument reassigned
+    "    for _ in range(2):\n        b = b + a*c\n    return a*c\n",
+])
+def test_share_leaves_functions_it_cannot_reorder_alone(body):
+    from symdesign.symbolic.inplace import share
+    src = "def f(a, b, c):\n" + body
+    assert share(src) == __import__("ast").unparse(__import__("ast").parse(src))
+
+
+def test_share_picks_names_not_in_the_source():
+    from symdesign.symbolic.inplace import share
+    src = "def f(a, _ip_s0):\n    return [a*a + _ip_s0, a*a]\n"
+    out = share(src)
+    assert "_ip_s1 = a * a" in out
+    ns: dict = {}
+    exec(compile(out, "<s>", "exec"), ns)
+    assert ns["f"](3.0, 1.0) == [10.0, 9.0]
