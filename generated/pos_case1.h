@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: f77e05cca4253fa74cb07a4698f33567cf6f65c48fd02eeb7b8b73677544b1ab.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 851d181d359d3c57e4b42801261fbb367d93bb124547de90f74137c8b06132c0.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: 233a9778fbdc7a93abffc8500d8586b182d258c92b0824b23ca1c4d83b67d7de.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: d2b0a72096d4f5767c147c24b6cea4d8d3c52cd67ccdbd03f736e733565b9ba7.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

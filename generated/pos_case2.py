@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 427e68bf27a31f3f; spec hash: 233a9778fbdc7a93abffc8500d8586b182d258c92b0824b23ca1c4d83b67d7de.
+Derivation hash: 4c711b1080a8d42a; spec hash: d2b0a72096d4f5767c147c24b6cea4d8d3c52cd67ccdbd03f736e733565b9ba7.
 
 Design parameters::
 

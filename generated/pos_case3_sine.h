@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: 56dc1aa52c3ab3e8e58bf133355c320e413d60f4c68848f077175e75797d083c.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: b417bbc53739b68a17203af4269b248b8a618db5613bab2ba94c6f7c016052ba.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 427e68bf27a31f3f; spec hash: 56dc1aa52c3ab3e8e58bf133355c320e413d60f4c68848f077175e75797d083c.
+Derivation hash: 4c711b1080a8d42a; spec hash: b417bbc53739b68a17203af4269b248b8a618db5613bab2ba94c6f7c016052ba.
 
 Design parameters::
 

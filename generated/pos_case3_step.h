@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: e61958a4140a79f2db5f1610869ba48ea894e8b202616cdc6150c94bf02b2b92.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 9ab098eabe9c2b842fcdbc84cc05b6b7ea032975b8f2831d10869c05b03dde3c.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

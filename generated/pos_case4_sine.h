@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: 4ca9a91f71a7687c0c181637cc55e2c9ef6a9bf8a408d0025039c3d3699f94e3.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 2270ee389ba7a6249c548870f8e02c65f2a978bc967f967828297de5c251df67.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

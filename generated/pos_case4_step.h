@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: 4b7a29be5c6d87def8a027ac6ef6213f8273374e8532ce12028c9f1dba3417f9.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 718f7a48da9e92b60ba5cabd9fff25726815cd7169b8d68a93f43f29b06c7dd3.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: 80660934d4ae29ed6dc76453f88443b5d079c5970ba543bf67d811c901ff5146.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 9b3aa6bb9ae52e9f7456ec91b58bd87144c27e48c0d6c2843632e83d680217dd.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 427e68bf27a31f3f; spec hash: 80660934d4ae29ed6dc76453f88443b5d079c5970ba543bf67d811c901ff5146.
+Derivation hash: 4c711b1080a8d42a; spec hash: 9b3aa6bb9ae52e9f7456ec91b58bd87144c27e48c0d6c2843632e83d680217dd.
 
 Design parameters::
 

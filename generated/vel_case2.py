@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 427e68bf27a31f3f; spec hash: cb17f2b5bb5fe976b97eeff48eeb8bda114e4495fd604b4c303a54a9a7d00fdc.
+Derivation hash: 4c711b1080a8d42a; spec hash: 0b7ce0019c3c5061a0f1a7249a14ec0d94068ce98ff28ef5c5a16aa00b112d42.
 
 Design parameters::
 

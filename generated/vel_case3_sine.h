@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: cb4c2ed4ac01f586c8bd6c76343cccdd0344d0d00e71cbb31a39a31f08f6a89d.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 8be54689edeb74771ecb92df329a24b427ea390f187f0d5db74b796b96f4dce3.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 427e68bf27a31f3f; spec hash: cb4c2ed4ac01f586c8bd6c76343cccdd0344d0d00e71cbb31a39a31f08f6a89d.
+Derivation hash: 4c711b1080a8d42a; spec hash: 8be54689edeb74771ecb92df329a24b427ea390f187f0d5db74b796b96f4dce3.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: fabf5097b82c48c2a4d900d5a8729f7771acbfdd787020814756e990a40d6387.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 57dd7cdf7002da109d7fef4335a255f9d1a4db78f631e46bb8a81ecbd34d4916.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

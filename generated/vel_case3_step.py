@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 427e68bf27a31f3f; spec hash: fabf5097b82c48c2a4d900d5a8729f7771acbfdd787020814756e990a40d6387.
+Derivation hash: 4c711b1080a8d42a; spec hash: 57dd7cdf7002da109d7fef4335a255f9d1a4db78f631e46bb8a81ecbd34d4916.
 
 Design parameters::
 

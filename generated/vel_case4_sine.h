@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: fac92318f4e6af628364a516dfd28e51d33d5fae3d9813324c58e59f6c67d448.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 05d0f162e798f87b1c2ec229577ae5baa3ea5ae6150c858f2b49c806198b3fd7.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 427e68bf27a31f3f; spec hash: 2f74f9cc8c800ebbd2b6800b25e0055b2cebe94283fa5469cf30c05b61db4429.
+ * Derivation hash: 4c711b1080a8d42a; spec hash: 76cb31e4155c6393f5d09a8734a44c98e0ca0e88dc4fbd6432149e3c72774683.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
