@@ -130,9 +130,6 @@ def rewrite(source: str) -> str:
     return ast.unparse(tree)
 
 
-#: Node types an arithmetic subexpression :func:`share` may take consists of.
-_PURE = (ast.BinOp, ast.UnaryOp, ast.Name, ast.Constant, ast.Attribute, ast.operator, ast.unaryop,
-         ast.expr_context)
 #: Node types whose presence makes :func:`share` leave a function alone (evaluation
 #: that is conditional, deferred or repeated).
 _LAZY = (ast.IfExp, ast.BoolOp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictComp,
@@ -140,9 +137,37 @@ _LAZY = (ast.IfExp, ast.BoolOp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictC
 _SHARED = "_ip_s"
 
 
-def _shareable(node: ast.AST) -> bool:
-    return (isinstance(node, (ast.BinOp, ast.UnaryOp)) and all(isinstance(n, _PURE) for n in ast.walk(node))
-            and any(isinstance(n, ast.Name) for n in ast.walk(node)))
+def _keys(root: ast.AST) -> dict[int, tuple]:
+    """A structural key for every node under ``root`` that is an arithmetic subexpression
+    on at least one name (operators on names and constants only), by ``id``."""
+    keys: dict[int, tuple] = {}
+
+    def visit(node: ast.AST) -> tuple | None:
+        """The node's key, or None if it is not made of names, constants and operators;
+        the key's second element says whether a name occurs in it."""
+        children = [visit(c) for c in ast.iter_child_nodes(node)]
+        if isinstance(node, ast.Name):
+            return ("N", node.id), True
+        if isinstance(node, ast.Constant):
+            return ("C", type(node.value).__name__, repr(node.value)), False
+        if isinstance(node, ast.Attribute):
+            base = visit(node.value)
+            return None if base is None else (("A", base[0], node.attr), base[1])
+        if isinstance(node, (ast.BinOp, ast.UnaryOp)):
+            parts = [c for c in children if c is not None and c[0] != ("op",)]
+            if any(c is None for c in children) or len(parts) != (2 if isinstance(node, ast.BinOp) else 1):
+                return None
+            key = (type(node.op).__name__, *(c[0] for c in parts))
+            named = any(c[1] for c in parts)
+            if named:
+                keys[id(node)] = key
+            return key, named
+        if isinstance(node, (ast.operator, ast.unaryop, ast.expr_context)):
+            return ("op",), False
+        return None
+
+    visit(root)
+    return keys
 
 
 def _straight(fn: ast.FunctionDef) -> bool:
@@ -164,40 +189,61 @@ def _straight(fn: ast.FunctionDef) -> bool:
 
 
 class _Replace(ast.NodeTransformer):
-    """Replaces the nodes whose ids are ``targets`` by the name ``name``."""
+    """Replaces each node whose id is in ``targets`` by the name it maps to."""
 
-    def __init__(self, targets: set[int], name: str):
-        self.targets, self.name = targets, name
+    def __init__(self, targets: dict[int, str]):
+        self.targets = targets
 
     def visit(self, node: ast.AST) -> ast.AST:
-        if id(node) in self.targets:
-            return ast.copy_location(ast.Name(self.name, ast.Load()), node)
+        name = self.targets.get(id(node))
+        if name is not None:
+            return ast.copy_location(ast.Name(name, ast.Load()), node)
         return super().visit(node)
+
+
+def _outermost(node: ast.AST, at: int, keys: dict[int, tuple], times: dict[tuple, int],
+               groups: dict[tuple, list]) -> None:
+    """Collect into ``groups`` the outermost nodes under ``node`` (in statement ``at``)
+    whose key occurs more than once."""
+    k = keys.get(id(node))
+    if k is not None and times[k] > 1:
+        groups.setdefault(k, []).append((at, node))
+        return
+    for child in ast.iter_child_nodes(node):
+        _outermost(child, at, keys, times, groups)
 
 
 def _share_function(fn: ast.FunctionDef, taken: set[str]) -> None:
     count = 0
     while True:
-        occurrences: dict[str, list[ast.AST]] = {}
-        for node in ast.walk(fn):
-            if _shareable(node):
-                occurrences.setdefault(ast.dump(node), []).append(node)
-        repeated = [nodes for nodes in occurrences.values() if len(nodes) > 1]
-        if not repeated:
+        keys = _keys(fn)
+        times: dict[tuple, int] = {}
+        for k in keys.values():
+            times[k] = times.get(k, 0) + 1
+        # The outermost occurrences of repeated subexpressions, statement by statement.
+        groups: dict[tuple, list[tuple[int, ast.AST]]] = {}
+        for i, st in enumerate(fn.body):
+            _outermost(st, i, keys, times, groups)
+        groups = {k: g for k, g in groups.items() if len(g) > 1}
+        if not groups:
             return
-        # The largest repeated subexpression first (its parts then occur inside it only).
-        nodes = max(repeated, key=lambda ns: sum(1 for _ in ast.walk(ns[0])))
-        while f"{_SHARED}{count}" in taken:
-            count += 1
-        name = f"{_SHARED}{count}"
-        taken.add(name)
-        targets = {id(n) for n in nodes}
-        first = next(i for i, st in enumerate(fn.body)
-                     if any(id(n) in targets for n in ast.walk(st)))
-        expr = nodes[0]
-        replace = _Replace(targets, name)
-        fn.body[first:] = [replace.visit(st) for st in fn.body[first:]]
-        fn.body.insert(first, ast.Assign([ast.Name(name, ast.Store())], expr, lineno=0))
+        definitions: dict[int, list[ast.stmt]] = {}
+        targets: dict[int, str] = {}
+        for g in groups.values():
+            while f"{_SHARED}{count}" in taken:
+                count += 1
+            name = f"{_SHARED}{count}"
+            taken.add(name)
+            definitions.setdefault(g[0][0], []).append(
+                ast.Assign([ast.Name(name, ast.Store())], g[0][1], lineno=0))
+            targets.update((id(node), name) for _, node in g)
+        replace = _Replace(targets)
+        body: list[ast.stmt] = []
+        for i, st in enumerate(fn.body):
+            for d in definitions.get(i, []):
+                body.append(d)
+            body.append(replace.visit(st))
+        fn.body = body
 
 
 def share(source: str) -> str:
