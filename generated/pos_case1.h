@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 851d181d359d3c57e4b42801261fbb367d93bb124547de90f74137c8b06132c0.
+ * Derivation hash: 4bee329f006eb42f; spec hash: 1c70060659d122dac68198f02e09c5aa7245c6296568e856a0e085c910de572b.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 851d181d359d3c57e4b42801261fbb367d93bb124547de90f74137c8b06132c0.
+Derivation hash: 4bee329f006eb42f; spec hash: 1c70060659d122dac68198f02e09c5aa7245c6296568e856a0e085c910de572b.
 
 Design parameters::
 

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: d2b0a72096d4f5767c147c24b6cea4d8d3c52cd67ccdbd03f736e733565b9ba7.
+Derivation hash: 4bee329f006eb42f; spec hash: 4b74fc1955d08016f58fb8f2e1d6fd5fc5e3fdbbe87263c367d40fb1143bbde7.
 
 Design parameters::
 

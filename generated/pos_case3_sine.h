@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: b417bbc53739b68a17203af4269b248b8a618db5613bab2ba94c6f7c016052ba.
+ * Derivation hash: 4bee329f006eb42f; spec hash: c3c7a4b211f79dd15f17c6b7971284e4e6baad96951cda0c1fba1adf635795cd.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: b417bbc53739b68a17203af4269b248b8a618db5613bab2ba94c6f7c016052ba.
+Derivation hash: 4bee329f006eb42f; spec hash: c3c7a4b211f79dd15f17c6b7971284e4e6baad96951cda0c1fba1adf635795cd.
 
 Design parameters::
 

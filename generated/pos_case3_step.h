@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 9ab098eabe9c2b842fcdbc84cc05b6b7ea032975b8f2831d10869c05b03dde3c.
+ * Derivation hash: 4bee329f006eb42f; spec hash: ca72a7742c5d929b2657eff056b08fa52328cdeb5bfe6146324e18a2a207f3ee.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

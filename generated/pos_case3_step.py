@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 9ab098eabe9c2b842fcdbc84cc05b6b7ea032975b8f2831d10869c05b03dde3c.
+Derivation hash: 4bee329f006eb42f; spec hash: ca72a7742c5d929b2657eff056b08fa52328cdeb5bfe6146324e18a2a207f3ee.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 2270ee389ba7a6249c548870f8e02c65f2a978bc967f967828297de5c251df67.
+ * Derivation hash: 4bee329f006eb42f; spec hash: 3803fa42b4bfe7789ddc83d24f064f863c965e27ee68d60a21e10658e65405ce.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 2270ee389ba7a6249c548870f8e02c65f2a978bc967f967828297de5c251df67.
+Derivation hash: 4bee329f006eb42f; spec hash: 3803fa42b4bfe7789ddc83d24f064f863c965e27ee68d60a21e10658e65405ce.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 718f7a48da9e92b60ba5cabd9fff25726815cd7169b8d68a93f43f29b06c7dd3.
+ * Derivation hash: 4bee329f006eb42f; spec hash: 2422269f5ef68b83cea1aab5b037710e61fe5237171b18c767de3c3185b34f2c.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 718f7a48da9e92b60ba5cabd9fff25726815cd7169b8d68a93f43f29b06c7dd3.
+Derivation hash: 4bee329f006eb42f; spec hash: 2422269f5ef68b83cea1aab5b037710e61fe5237171b18c767de3c3185b34f2c.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 9b3aa6bb9ae52e9f7456ec91b58bd87144c27e48c0d6c2843632e83d680217dd.
+ * Derivation hash: 4bee329f006eb42f; spec hash: a81d74e46f684af34513f3e5e2b5439a2d3449a36625c84cc68f2dd4621fce0c.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 9b3aa6bb9ae52e9f7456ec91b58bd87144c27e48c0d6c2843632e83d680217dd.
+Derivation hash: 4bee329f006eb42f; spec hash: a81d74e46f684af34513f3e5e2b5439a2d3449a36625c84cc68f2dd4621fce0c.
 
 Design parameters::
 

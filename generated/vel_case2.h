@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 0b7ce0019c3c5061a0f1a7249a14ec0d94068ce98ff28ef5c5a16aa00b112d42.
+ * Derivation hash: 4bee329f006eb42f; spec hash: f7ba29bc4a37d96e6c7b1897e62104fc298ef231621895154e44a11105f21806.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

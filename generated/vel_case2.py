@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 0b7ce0019c3c5061a0f1a7249a14ec0d94068ce98ff28ef5c5a16aa00b112d42.
+Derivation hash: 4bee329f006eb42f; spec hash: f7ba29bc4a37d96e6c7b1897e62104fc298ef231621895154e44a11105f21806.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 8be54689edeb74771ecb92df329a24b427ea390f187f0d5db74b796b96f4dce3.
+ * Derivation hash: 4bee329f006eb42f; spec hash: 0d606bf83eb4c810114c2296c8f16a65ddaf6ac56266f1286b1d3efe2e43bc72.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 8be54689edeb74771ecb92df329a24b427ea390f187f0d5db74b796b96f4dce3.
+Derivation hash: 4bee329f006eb42f; spec hash: 0d606bf83eb4c810114c2296c8f16a65ddaf6ac56266f1286b1d3efe2e43bc72.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 57dd7cdf7002da109d7fef4335a255f9d1a4db78f631e46bb8a81ecbd34d4916.
+ * Derivation hash: 4bee329f006eb42f; spec hash: 2d69c6cdf95abea171cd7caab2b27166d3c0f5874f7b24167ef21a72d72c14c4.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

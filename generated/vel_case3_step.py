@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 57dd7cdf7002da109d7fef4335a255f9d1a4db78f631e46bb8a81ecbd34d4916.
+Derivation hash: 4bee329f006eb42f; spec hash: 2d69c6cdf95abea171cd7caab2b27166d3c0f5874f7b24167ef21a72d72c14c4.
 
 Design parameters::
 

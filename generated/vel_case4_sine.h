@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 05d0f162e798f87b1c2ec229577ae5baa3ea5ae6150c858f2b49c806198b3fd7.
+ * Derivation hash: 4bee329f006eb42f; spec hash: b5de391f33cf38f3cba26cf8a744d32038b5063b3ad1899fbd8c7fed92c39381.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

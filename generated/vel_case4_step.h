@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 4c711b1080a8d42a; spec hash: 76cb31e4155c6393f5d09a8734a44c98e0ca0e88dc4fbd6432149e3c72774683.
+ * Derivation hash: 4bee329f006eb42f; spec hash: 16f7784c8f1e37a5f17910a8cfaddd39536608885de899ce85101f81821a7635.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 4c711b1080a8d42a; spec hash: 76cb31e4155c6393f5d09a8734a44c98e0ca0e88dc4fbd6432149e3c72774683.
+Derivation hash: 4bee329f006eb42f; spec hash: 16f7784c8f1e37a5f17910a8cfaddd39536608885de899ce85101f81821a7635.
 
 Design parameters::
 
