@@ -11,6 +11,13 @@ a number or a float array of its shape, so the values and types are those of the
 source bit for bit: an element-wise IEEE operation rounds the same whether its output
 is new or an input.  Powers are left as printed.
 
+Before that, :func:`share` computes once what the printed source computes several times:
+an arithmetic subexpression (operators on names and constants only) that occurs more
+than once in a function of assignments is assigned to a new name before its first use.
+The same operations on the same operands in the same order give the same numbers, and
+the expanded deadbeat polynomials repeat many products (``Dp_1*Dp_2*Np_1`` heads several
+terms): about a fifth of the position loop's ``outer()`` operations.
+
 Examples
 --------
 >>> import numpy as np
@@ -111,12 +118,155 @@ class _Rewriter(ast.NodeTransformer):
 
 
 def rewrite(source: str) -> str:
-    """``source`` with its operations on temporaries done in place (see the module).
+    """``source`` with its repeated subexpressions shared (:func:`share`) and its
+    operations on temporaries done in place (see the module).
 
     Examples
     --------
     >>> rewrite("x = a*b*c - d")
     'x = _ip_lsub(_ip_lmul(a * b, c), d)'
     """
-    tree = ast.fix_missing_locations(_Rewriter().visit(ast.parse(source)))
+    tree = ast.fix_missing_locations(_Rewriter().visit(ast.parse(share(source))))
     return ast.unparse(tree)
+
+
+#: Node types whose presence makes :func:`share` leave a function alone (evaluation
+#: that is conditional, deferred or repeated).
+_LAZY = (ast.IfExp, ast.BoolOp, ast.Lambda, ast.ListComp, ast.SetComp, ast.DictComp,
+         ast.GeneratorExp, ast.NamedExpr, ast.Await, ast.Yield, ast.YieldFrom)
+_SHARED = "_ip_s"
+
+
+def _keys(root: ast.AST) -> dict[int, tuple]:
+    """A structural key for every node under ``root`` that is an arithmetic subexpression
+    on at least one name (operators on names and constants only), by ``id``."""
+    keys: dict[int, tuple] = {}
+
+    def visit(node: ast.AST) -> tuple | None:
+        """The node's key, or None if it is not made of names, constants and operators;
+        the key's second element says whether a name occurs in it."""
+        children = [visit(c) for c in ast.iter_child_nodes(node)]
+        if isinstance(node, ast.Name):
+            return ("N", node.id), True
+        if isinstance(node, ast.Constant):
+            return ("C", type(node.value).__name__, repr(node.value)), False
+        if isinstance(node, ast.Attribute):
+            base = visit(node.value)
+            return None if base is None else (("A", base[0], node.attr), base[1])
+        if isinstance(node, (ast.BinOp, ast.UnaryOp)):
+            parts = [c for c in children if c is not None and c[0] != ("op",)]
+            if any(c is None for c in children) or len(parts) != (2 if isinstance(node, ast.BinOp) else 1):
+                return None
+            key = (type(node.op).__name__, *(c[0] for c in parts))
+            named = any(c[1] for c in parts)
+            if named:
+                keys[id(node)] = key
+            return key, named
+        if isinstance(node, (ast.operator, ast.unaryop, ast.expr_context)):
+            return ("op",), False
+        return None
+
+    visit(root)
+    return keys
+
+
+def _straight(fn: ast.FunctionDef) -> bool:
+    """Whether ``fn`` is assignments to distinct names that are not its arguments, then
+    returns: what :func:`share` can insert assignments into."""
+    args = {a.arg for a in fn.args.args + fn.args.kwonlyargs + fn.args.posonlyargs}
+    seen: set[str] = set()
+    for st in fn.body:
+        if isinstance(st, ast.Assign):
+            if len(st.targets) != 1 or not isinstance(st.targets[0], ast.Name):
+                return False
+            name = st.targets[0].id
+            if name in seen or name in args:
+                return False
+            seen.add(name)
+        elif not isinstance(st, ast.Return):
+            return False
+    return not any(isinstance(n, _LAZY) for n in ast.walk(fn))
+
+
+class _Replace(ast.NodeTransformer):
+    """Replaces each node whose id is in ``targets`` by the name it maps to."""
+
+    def __init__(self, targets: dict[int, str]):
+        self.targets = targets
+
+    def visit(self, node: ast.AST) -> ast.AST:
+        name = self.targets.get(id(node))
+        if name is not None:
+            return ast.copy_location(ast.Name(name, ast.Load()), node)
+        return super().visit(node)
+
+
+def _outermost(node: ast.AST, at: int, keys: dict[int, tuple], times: dict[tuple, int],
+               groups: dict[tuple, list]) -> None:
+    """Collect into ``groups`` the outermost nodes under ``node`` (in statement ``at``)
+    whose key occurs more than once."""
+    k = keys.get(id(node))
+    if k is not None and times[k] > 1:
+        groups.setdefault(k, []).append((at, node))
+        return
+    for child in ast.iter_child_nodes(node):
+        _outermost(child, at, keys, times, groups)
+
+
+def _share_function(fn: ast.FunctionDef, taken: set[str]) -> None:
+    count = 0
+    while True:
+        keys = _keys(fn)
+        times: dict[tuple, int] = {}
+        for k in keys.values():
+            times[k] = times.get(k, 0) + 1
+        # The outermost occurrences of repeated subexpressions, statement by statement.
+        groups: dict[tuple, list[tuple[int, ast.AST]]] = {}
+        for i, st in enumerate(fn.body):
+            _outermost(st, i, keys, times, groups)
+        groups = {k: g for k, g in groups.items() if len(g) > 1}
+        if not groups:
+            return
+        definitions: dict[int, list[ast.stmt]] = {}
+        targets: dict[int, str] = {}
+        for g in groups.values():
+            while f"{_SHARED}{count}" in taken:
+                count += 1
+            name = f"{_SHARED}{count}"
+            taken.add(name)
+            definitions.setdefault(g[0][0], []).append(
+                ast.Assign([ast.Name(name, ast.Store())], g[0][1], lineno=0))
+            targets.update((id(node), name) for _, node in g)
+        replace = _Replace(targets)
+        body: list[ast.stmt] = []
+        for i, st in enumerate(fn.body):
+            for d in definitions.get(i, []):
+                body.append(d)
+            body.append(replace.visit(st))
+        fn.body = body
+
+
+def share(source: str) -> str:
+    """``source`` with each arithmetic subexpression that a function of assignments
+    computes more than once computed once, into a new name (``_ip_s0``, ...), just before
+    the first statement that uses it.
+
+    Only operators on names and constants are shared (no calls), and only in functions
+    whose bodies are assignments to distinct names and returns, with nothing evaluated
+    conditionally: there, the value of such a subexpression is the same wherever it
+    occurs, and computing it earlier changes nothing but when.
+
+    Examples
+    --------
+    >>> print(share("def f(a, b, c):\\n    x = a*b*c\\n    return x + a*b"))
+    def f(a, b, c):
+        _ip_s0 = a * b
+        x = _ip_s0 * c
+        return x + _ip_s0
+    """
+    tree = ast.parse(source)
+    taken = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    for fn in tree.body:
+        if isinstance(fn, ast.FunctionDef) and _straight(fn):
+            _share_function(fn, taken)
+    return ast.unparse(ast.fix_missing_locations(tree))
