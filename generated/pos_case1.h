@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: fdbc9afe4373a3afd3574cd2f416498e2841f196b9dd559ecd627ba1f6ce7bcc.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 97079972c027c0ad1ab547bf4b2a61fed9531288f2f6a8287e2430deb7139aef.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 87a9594035f5bdf0f85152910d89b80465f2374c10d6268dc807ebe010db7720.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 5799f36394b3b87a9e8ce940dea62a50ffc8050b5795791c2a8afbe036f71db0.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: d2ed8256a8b5e471be0ed1da2b819ae857699f83e8a96ce275856be76fad6e97.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 56abbe21e392724b37b30d29ddf1f3dc38e62dab4bd739058bd1a8c74289869f.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

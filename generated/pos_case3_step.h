@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 69155f8780a33b11a242445a3e9bd9868148eaea932e1c06abdecd14e8afd92c.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 794e6e64f8f69a5bffe3c31af77f3e94cf3f256c663909056060d5f2b5b4139c.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: f30bdb902e0ed9da; spec hash: 69155f8780a33b11a242445a3e9bd9868148eaea932e1c06abdecd14e8afd92c.
+Derivation hash: 7e0cad20d885ccc0; spec hash: 794e6e64f8f69a5bffe3c31af77f3e94cf3f256c663909056060d5f2b5b4139c.
 
 Design parameters::
 

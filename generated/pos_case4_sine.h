@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 718b1346c53e0af180c1472200d4b2d8dda6ce9fd548d16959263e902c90c89a.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 4b2dd7efd3940a8a62f95f178b8c5b6dbe459ec946a0871e63dbe8bec64d0778.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

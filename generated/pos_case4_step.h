@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 450e8ec53356650862cebec5cbeaf980658e56ffe2375101ff63a6df8aa24afb.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: f266931ff4cfd5818287dc5ad645554f74d1f5859c86897dfbd437d689d40c1a.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: f30bdb902e0ed9da; spec hash: 450e8ec53356650862cebec5cbeaf980658e56ffe2375101ff63a6df8aa24afb.
+Derivation hash: 7e0cad20d885ccc0; spec hash: f266931ff4cfd5818287dc5ad645554f74d1f5859c86897dfbd437d689d40c1a.
 
 Design parameters::
 

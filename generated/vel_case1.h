@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: f28f058a82bcd69d11e07953d45847c4571269b877f66de8ea666242bf18d9cd.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 889c29ccc394603da7eda97140cf0dcd6043acca7e3b75eeadc4801d79a9a4e3.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: f30bdb902e0ed9da; spec hash: f28f058a82bcd69d11e07953d45847c4571269b877f66de8ea666242bf18d9cd.
+Derivation hash: 7e0cad20d885ccc0; spec hash: 889c29ccc394603da7eda97140cf0dcd6043acca7e3b75eeadc4801d79a9a4e3.
 
 Design parameters::
 

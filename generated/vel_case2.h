@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 8bf479fae3dabdbdacb02c1c872feed7f565c724f3dae60f89a64b46add6fb1a.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: e74a4af0ac437575cbf7cc326739121cbe0dffa163e2385acd04555af2c08f15.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 81c3db80fb8f0a843a821cc1108fb67f2b1ff6c2ebc222d977b3563fdebe3d66.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 9a333b91d79e6c607a8ff12500d8be59cc3555ab521811cfc4dc5adaa8d168fc.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

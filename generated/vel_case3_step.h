@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 65099b05b03b03cde3a2f683c3a1278dc9d05d0e1fae0f8d613a4e171f203c65.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: f2714a779c1c14e5404b35d5c1ad58665fadd5ce73db4e64888754855c1115b3.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

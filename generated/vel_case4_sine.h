@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 7221ced60ad0ef5021445095aac37840c31c56eb51ff0124d79173fceaf64e04.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: 99ffea96fcbd99d7f76a203ae85816f0c73af4e184749a39b83e6123c3bc2871.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: f30bdb902e0ed9da; spec hash: 5d70fe50cb98e18a6b3e82e59b2550fab0b25b0bd2df12a6b06ada6143587d0d.
+ * Derivation hash: 7e0cad20d885ccc0; spec hash: f4cd47e96772f6e83f081c31e8813459f96cace2202264590e4f7814a800851a.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H
