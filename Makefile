@@ -65,7 +65,7 @@ run: setup
 	$(BIN)/symdesign report --out report
 
 test: setup setup-docs setup-system
-	$(BIN)/python -m pytest --durations=25
+	$(BIN)/python -m pytest --numprocesses=auto --maxprocesses=4 --dist loadgroup --durations=25
 
 docs: setup-docs
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html

@@ -113,3 +113,13 @@ def built_site() -> BuiltSite:
     if res.returncode != 0:
         pytest.fail(f"sphinx-build failed (exit status {res.returncode}):\n{log[-8000:]}")
     return BuiltSite(html=HTML, log=log)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Group the tests for pytest-xdist (``make test`` runs one worker per core, at most
+    four, with ``--dist loadgroup``): each test module runs on one worker, in order, so its
+    module-scoped fixtures are built once; every test that reads the built documentation
+    site runs on one worker, so the site is built once, into its one folder."""
+    for item in items:
+        group = "built-site" if "built_site" in item.fixturenames else item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
