@@ -71,40 +71,106 @@ def _series(defs: Definitions, name: str, num: Sequence[sp.Expr], b: Sequence[sp
     return out
 
 
+def _minors(A: list[list[sp.Expr]], defs: Definitions, name: str, *, top: bool):
+    """The minors of ``A`` on its first (``top``) or last rows, by Laplace expansion
+    along the row next to them, as a function of the column tuple (ascending); every
+    minor of more than one row is named ``name_<columns>`` once.  Products and sums only."""
+    m = len(A)
+    memo: dict[tuple[int, ...], sp.Expr] = {(): sp.S.One}
+
+    def minor(cols: tuple[int, ...]) -> sp.Expr:
+        if cols in memo:
+            return memo[cols]
+        k = len(cols)
+        row = A[k - 1] if top else A[m - k]
+        terms = []
+        for pos, j in enumerate(cols):
+            if row[j] == 0:
+                continue
+            sub = minor(cols[:pos] + cols[pos + 1:])
+            if sub != 0:
+                terms.append((-1) ** ((k - 1 if top else 0) + pos) * row[j] * sub)
+        value = sp.Add(*terms)
+        if k > 1:
+            value = defs.add(f"{name}_" + "_".join(map(str, cols)), value)
+        memo[cols] = value
+        return value
+
+    return minor
+
+
+def _adjugate(defs: Definitions, name: str, A: list[list[sp.Expr]]
+              ) -> tuple[sp.Expr, list[list[sp.Expr]]]:
+    """``det A`` and ``adj A``: the cofactors by the generalized Laplace expansion over
+    the rows above and below the deleted one, from the minors on the first rows
+    (``name_T_*``) and on the last rows (``name_B_*``).  Products and sums only."""
+    from itertools import combinations
+    m = len(A)
+    top = _minors(A, defs, f"{name}_T", top=True)
+    bottom = _minors(A, defs, f"{name}_B", top=False)
+    det = top(tuple(range(m)))
+    adj = [[sp.S.Zero] * m for _ in range(m)]
+    for r in range(m):                       # the deleted row
+        for j in range(m):                   # the deleted column
+            cols = tuple(c for c in range(m) if c != j)
+            terms = []
+            for picked in combinations(range(m - 1), r):
+                S = tuple(cols[p] for p in picked)
+                rest = tuple(c for c in cols if c not in S)
+                t, b = top(S), bottom(rest)
+                if t != 0 and b != 0:
+                    terms.append((-1) ** (r * (r - 1) // 2 + sum(picked)) * t * b)
+            value = (-1) ** (r + j) * sp.Add(*terms)
+            adj[j][r] = defs.add(f"{name}_A{j}_{r}", value) if m > 1 else sp.S.One
+    return det, adj
+
+
 def _cramer(defs: Definitions, name: str, A: list[list[sp.Expr]], rhs: list[sp.Expr]
             ) -> tuple[sp.Expr, list[sp.Expr]]:
     """``det A`` and the numerators ``adj(A) rhs`` (Cramer's rule), from the maximal
-    minors of ``[A | rhs]`` by Laplace expansion along the rows, every minor of more
-    than one row named ``name_<columns>`` once.  Products and sums only."""
+    minors of ``[A | rhs]`` on its first rows.  Products and sums only."""
     m = len(A)
-    rows = [list(A[r]) + [rhs[r]] for r in range(m)]
-    minors: dict[tuple[int, ...], sp.Expr] = {}
-
-    def minor(cols: tuple[int, ...]) -> sp.Expr:
-        # The minor of the first len(cols) rows and the columns cols (ascending).
-        if cols in minors:
-            return minors[cols]
-        k = len(cols)
-        if k == 1:
-            value = rows[0][cols[0]]
-        else:
-            terms = []
-            for pos, j in enumerate(cols):
-                entry = rows[k - 1][j]
-                if entry == 0:
-                    continue
-                sub = minor(cols[:pos] + cols[pos + 1:])
-                if sub == 0:
-                    continue
-                terms.append((-1) ** (k - 1 + pos) * entry * sub)
-            value = defs.add(f"{name}_" + "_".join(map(str, cols)), sp.Add(*terms))
-        minors[cols] = value
-        return value
-
+    minor = _minors([list(A[r]) + [rhs[r]] for r in range(m)], defs, name, top=True)
     det = minor(tuple(range(m)))
     # Column j replaced by rhs: the columns {0..m} minus j, rhs moved from last to j.
     nums = [(-1) ** (m - 1 - j) * minor(tuple(c for c in range(m + 1) if c != j)) for j in range(m)]
     return det, nums
+
+
+#: Steps of iterative refinement on the Sylvester residual (exact arithmetic: the
+#: residual is zero and so is every correction).
+REFINEMENT_STEPS = 2
+
+
+def _minimal(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr]
+             ) -> tuple[list[sp.Expr], list[sp.Expr], sp.Expr]:
+    """The minimal solution of ``a X + b Y = 1`` and ``det G`` (module docstring)."""
+    da, db = len(a) - 1, len(b) - 1
+    g = _series(defs, f"{prefix}_g", a, b, da + db)
+    G = [[g[da + r - j] if da + r - j >= 0 else sp.S.Zero for j in range(db)] for r in range(db)]
+    R, adj = _adjugate(defs, f"{prefix}_G", G)
+    R = defs.add(f"{prefix}_R", R, force=True)
+
+    def solve(c: list[sp.Expr], name: str) -> tuple[list[sp.Expr], list[sp.Expr]]:
+        # a X + b Y = c for X, Y of the minimal degrees: X from G, Y = (c - a X) / b.
+        h = _series(defs, f"{prefix}_{name}h", c, b, da + db)
+        x = [defs.add(f"{prefix}_{name}x{j}", sp.Add(*[adj[j][r] * h[da + r] for r in range(db)]) / R)
+             for j in range(db)]
+        y = [defs.add(f"{prefix}_{name}y{k}", sp.Add(h[k], *[-x[j] * g[k - j] for j in range(min(k, db - 1) + 1)]))
+             for k in range(da)]
+        return x, y
+
+    X, Y = solve([sp.S.One], "")
+    for step in range(1, REFINEMENT_STEPS + 1):
+        res = [sp.Add(sp.S.One if i == 0 else sp.S.Zero,
+                      *[-a[i - j] * X[j] for j in range(db) if 0 <= i - j <= da],
+                      *[-b[i - j] * Y[j] for j in range(da) if 0 <= i - j <= db])
+               for i in range(da + db)]
+        res = [defs.add(f"{prefix}_e{step}_{i}", e) for i, e in enumerate(res)]
+        dX, dY = solve(res, f"d{step}")
+        X = [defs.add(f"{prefix}_x{step}_{j}", X[j] + dX[j]) for j in range(db)]
+        Y = [defs.add(f"{prefix}_y{step}_{k}", Y[k] + dY[k]) for k in range(da)]
+    return X, Y, R
 
 
 def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
@@ -121,15 +187,8 @@ def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
         # Then a X + b Y = 0 has no non-zero solution (X would be a multiple of b):
         # the rank is the number of unknowns, below the number of equations.
         raise diophantine._degree_error(nx, ny, rows, cols, cols, a, b)
-    # The minimal solution: X = x / R, Y = y / R.
-    g = _series(defs, f"{prefix}_g", a, b, da + db)
-    h = _series(defs, f"{prefix}_h", [sp.S.One], b, da + db)
-    G = [[g[da + r - j] if da + r - j >= 0 else sp.S.Zero for j in range(db)] for r in range(db)]
-    R, x = _cramer(defs, f"{prefix}_M", G, [h[da + r] for r in range(db)])
-    R = defs.add(f"{prefix}_R", R, force=True)
-    y = [sp.Add(R * h[k], *[-x[j] * g[k - j] for j in range(min(k, db - 1) + 1)]) for k in range(da)]
+    x, y, R = _minimal(defs, prefix, a, b)
     z = x + [sp.S.Zero] * (nx + 1 - db) + y + [sp.S.Zero] * (ny + 1 - da)
-    den = R
     k = min(nx - db, ny - da) + 1          # the null space's dimension
     if k > 0:
         # Minimum norm: z = z0 + N t, N^T N t = -N^T z0, N's columns the shifts q^i (b, -a).
@@ -143,16 +202,12 @@ def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
                                                  *[a[j] * a[j + d] for j in range(da + 1 - d)]))
              for d in range(k)]
         W = [[c[abs(i - j)] for j in range(k)] for i in range(k)]
-        zn = [defs.add(f"{prefix}_z{i}", zi) for i, zi in enumerate(z)]
-        p = [defs.add(f"{prefix}_p{i}", -sp.Add(*[N[i][r] * zn[r] for r in range(cols) if N[i][r] != 0]))
+        p = [defs.add(f"{prefix}_p{i}", -sp.Add(*[N[i][r] * z[r] for r in range(cols) if N[i][r] != 0]))
              for i in range(k)]
         detW, t = _cramer(defs, f"{prefix}_W", W, p)
         detW = defs.add(f"{prefix}_detW", detW)
-        t = [defs.add(f"{prefix}_t{i}", ti) for i, ti in enumerate(t)]
-        z = [sp.Add(detW * zn[r], *[N[i][r] * t[i] for i in range(k) if N[i][r] != 0])
-             for r in range(cols)]
-        den = defs.add(f"{prefix}_D", R * detW)
-    z = [zi / den for zi in z]
+        t = [defs.add(f"{prefix}_t{i}", ti / detW) for i, ti in enumerate(t)]
+        z = [sp.Add(z[r], *[N[i][r] * t[i] for i in range(k) if N[i][r] != 0]) for r in range(cols)]
     return z[: nx + 1], z[nx + 1:], (-1) ** (da * db) * R
 
 
