@@ -205,7 +205,7 @@ def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
         p = [defs.add(f"{prefix}_p{i}", -sp.Add(*[N[i][r] * z[r] for r in range(cols) if N[i][r] != 0]))
              for i in range(k)]
         detW, t = _cramer(defs, f"{prefix}_W", W, p)
-        detW = defs.add(f"{prefix}_detW", detW)
+        detW = defs.add(f"{prefix}_detW", detW, force=True)
         t = [defs.add(f"{prefix}_t{i}", ti / detW) for i, ti in enumerate(t)]
         z = [sp.Add(z[r], *[N[i][r] * t[i] for i in range(k) if N[i][r] != 0]) for r in range(cols)]
     return z[: nx + 1], z[nx + 1:], (-1) ** (da * db) * R
