@@ -139,7 +139,7 @@ def _cramer(defs: Definitions, name: str, A: list[list[sp.Expr]], rhs: list[sp.E
 
 #: Steps of iterative refinement on the Sylvester residual (exact arithmetic: the
 #: residual is zero and so is every correction).
-REFINEMENT_STEPS = 2
+REFINEMENT_STEPS = 3
 
 
 def _minimal(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr]

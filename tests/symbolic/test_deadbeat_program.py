@@ -111,8 +111,24 @@ def plants(draw, max_n=6):
     return n, m, Np, Dp, Dr
 
 
-def split(z, nx):
-    return z[: nx + 1], z[nx + 1:]
+@st.composite
+def loops(draw):
+    """A designed loop's pairs: ``Dp`` stable (its roots in ``q`` outside the unit disk,
+    real or complex pairs), ``Dr`` a step, a ramp or a sine (roots on the unit circle),
+    ``Np`` any."""
+    n = draw(st.integers(1, 6))
+    radius = st.builds(Fraction, st.integers(0, 95), st.just(100))        # 1/|root| < 1
+    cosine = st.builds(Fraction, st.integers(-100, 100), st.just(100))
+    Dp = [Fraction(1)]
+    while len(Dp) - 1 < n:
+        rho, c = draw(radius), draw(cosine)
+        pair = len(Dp) + 1 <= n and draw(st.booleans())
+        Dp = poly_mul(Dp, [1, -2 * rho * c, rho * rho] if pair else [1, -rho if draw(st.booleans()) else rho])
+    Dr = draw(st.sampled_from([[Fraction(1), Fraction(-1)], [Fraction(1), Fraction(-2), Fraction(1)]])
+              | cosine.map(lambda c: [Fraction(1), -2 * c, Fraction(1)]))
+    Np = [Fraction(0)] + [draw(fractions) for _ in range(n - 1)] + [draw(nonzero)]
+    assume(Dp[-1] != 0 and coprime(Np, Dp) and coprime(Np, Dr))
+    return n, len(Dr) - 1, Np, Dp, Dr
 
 
 def relerr(got, want) -> float:
@@ -139,7 +155,7 @@ def test_exact_values_are_the_sylvester_solution(plant):
 
 
 @settings(max_examples=EXAMPLES, deadline=None)
-@given(plants())
+@given(loops())
 def test_float_values_match_the_exact_solution(plant):
     n, m, Np, Dp, Dr = plant
     f = [list(map(float, p)) for p in (Np, Dp, Dr)]
@@ -217,6 +233,16 @@ def test_near_common_roots_as_accurate_as_the_conditioning_allows(n, m, delta):
         assert relerr(got[0] + got[1], ref[0] + ref[1]) <= max(1e-13, 100 * EPS * cond(Np, Dr))
     finally:
         mpmath.mp.dps = 15
+
+
+def test_an_unstable_b_still_converges():
+    # Dp with a root at q = -0.045 (a pole at z = -22): its series 1/Dp grows like 22^k,
+    # so each refinement step gains about three digits instead of the full precision.
+    Np = [Fraction(v) for v in (0, 0, 1, 0, 1, 1)]
+    Dp = [Fraction(v) for v in (1, 22, 0, 0, 0, 1)]
+    Dr = [Fraction(1), Fraction(1)]
+    got = program(5, 1)(*[list(map(float, p)) for p in (Np, Dp, Dr)])
+    assert relerr(got[2] + got[3], exact_solution(Np, Dp)) < 1e-7
 
 
 # ------------------------------------------------------------------- degrees
