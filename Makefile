@@ -79,6 +79,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_batch.py
 	$(BIN)/python benchmarks/bench_c2d.py
+	$(BIN)/python benchmarks/bench_deadbeat_program.py
 	$(BIN)/python benchmarks/bench_startup.py
 	$(BIN)/python benchmarks/bench_cortex_m4.py
 

@@ -5,7 +5,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_deadbeat_program.py [--max-n 6] [--expanded-max-n 3] [--n N] [--json FILE]
+    .venv/bin/python benchmarks/bench_deadbeat_program.py [--max-n 6] [--expanded-max-n 3] [--n N] [--steps K]
+                                                          [--json FILE]
 
 What is measured (see benchmarks/README.md):
 
@@ -126,8 +127,13 @@ def main(argv: list[str] | None = None) -> int:
                     help="largest deg Np for deadbeat_polynomials (default 3; 4 takes minutes)")
     ap.add_argument("--n", type=int, default=50, help="random loops per n for the accuracy rows (default 50)")
     ap.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="refinement steps of the program (default the module's REFINEMENT_STEPS)")
     ap.add_argument("--json", type=Path, help="also write the rows as JSON")
     args = ap.parse_args(argv)
+    if args.steps is not None:
+        from symdesign.symbolic import deadbeat_program
+        deadbeat_program.REFINEMENT_STEPS = args.steps
     der = derivation_rows(args.max_n, args.expanded_max_n)
     acc = accuracy_rows(args.max_n, args.n, args.seed)
     print("| n | deg Dr | program: derive s | intermediates | ops | expanded: derive s | ops "
