@@ -5,21 +5,25 @@ systems symbolically and expands the result: exact and compact up to ``deg Np = 
 but its cost grows so fast that ``deg Np = 4`` takes minutes and ``deg Np = 5`` does not
 finish.  :func:`deadbeat_program` gives the same solution as a chain of named
 intermediates (a :class:`~symdesign.symbolic.definitions.Definitions`) that is built
-in a fraction of a second for any degree and evaluated once per parameter set.
+in about a second at ``deg Np = 6`` and evaluated once per parameter set.
 
-The elimination (docs/numerics.md, "The Diophantine equations beyond order 3"): for
-``a X + b Y = 1`` with ``b(0) = 1`` (``Dp`` or ``Dr``) and ``a(0) = 0`` (``Np``),
+The elimination (docs/method.md, section 6, "Beyond order 3"), for ``a X + b Y = 1``
+with ``a(0) = 0`` (``Np``) and ``b(0) = 1`` (``Dp`` or ``Dr``):
 
-* the power series ``h = 1/b`` and ``g = a/b`` are computed by their recurrences
-  (``h_0 = 1``, ``h_i = -sum b_l h_{i-l}``; ``g`` likewise from ``a``) -- products and
-  sums only, since ``b_0 = 1``: this is the elimination of the Sylvester matrix's
-  ``Y`` block, whose pivots are all ``b_0 = 1``;
-* ``Y = (1 - a X)/b`` is a polynomial of degree ``deg a - 1`` exactly when the series
-  coefficients ``deg a .. deg a + deg b - 1`` of ``(1 - a X)/b`` vanish: the
-  ``deg b x deg b`` system ``G x = (h_{deg a + r})_r`` with ``G[r][j] = g_{deg a + r - j}``;
-* ``G`` is solved by Cramer's rule, its determinant and the numerators being the
-  maximal minors of ``[G | h]`` by Laplace expansion along the rows, each minor a named
-  intermediate computed once (``(deg b + 1) 2^deg b`` products at most).
+1. the power series ``g = a/b`` and ``h = 1/b`` by their recurrences (``h_0 = 1``,
+   ``h_i = -sum b_l h_{i-l}``): products and sums only, since ``b_0 = 1``.  This is
+   the elimination of the Sylvester matrix's ``Y`` block, whose pivots are all
+   ``b_0 = 1``;
+2. ``Y = (1 - a X)/b`` is a polynomial of degree ``deg a - 1`` exactly when the series
+   coefficients ``deg a .. deg a + deg b - 1`` of ``(1 - a X)/b`` vanish: the
+   ``deg b x deg b`` system ``G x = (h_{deg a + r})_r`` with
+   ``G[r][j] = g_{deg a + r - j}``;
+3. ``adj G`` from the minors of ``G`` on its first rows and on its last rows (Laplace
+   expansion, each minor named once), ``X = adj(G) h / det G``, ``Y`` from step 2;
+4. :data:`REFINEMENT_STEPS` steps of iterative refinement on the Sylvester residual
+   ``1 - a X - b Y``, through the same ``adj G`` (in exact arithmetic every
+   correction is zero; in floats they recover what the expansion's cancellation
+   loses).
 
 ``det G`` equals the minimal Sylvester determinant up to the sign
 ``(-1)^(deg a deg b)`` (the eliminated block has unit pivots), so the one division of
@@ -33,12 +37,13 @@ determinant is the only other divisor.
 Examples
 --------
 >>> defs, N1, Q1, N2, Dc, res = deadbeat_program(2, 1)
->>> N1
-[dbt_h2/dbt_R]
->>> sp.factor(defs.expand(N1[0]))
--Dr_1**2/(Dr_1*Np_1 - Np_2)
+>>> N1, res["tracking"]
+([dbt_x3_0], dbt_R)
 >>> sp.expand(defs.expand(res["tracking"]))
 -Dr_1*Np_1 + Np_2
+>>> defs.expand(N1[0]).xreplace({sp.Symbol("Np_1", real=True): 1, sp.Symbol("Np_2", real=True): 2,
+...                              sp.Symbol("Dr_1", real=True): -1})
+1/3
 """
 
 from __future__ import annotations
@@ -52,11 +57,14 @@ from symdesign.symbolic import diophantine
 from symdesign.symbolic.deadbeat import coefficient_symbols
 from symdesign.symbolic.definitions import Definitions
 
-__all__ = ["deadbeat_program", "PREFIXES"]
+__all__ = ["deadbeat_program", "PREFIXES", "REFINEMENT_STEPS"]
 
 #: The name prefix of each equation's intermediates: ``dbt_*`` (tracking,
 #: ``Np N1 + Dr Q1 = 1``) and ``dbf_*`` (feedback, ``Np N2 + Dp Dc = 1``).
 PREFIXES = {"tracking": "dbt", "feedback": "dbf"}
+#: Steps of iterative refinement on the Sylvester residual (in exact arithmetic the
+#: residual is zero and so is every correction).
+REFINEMENT_STEPS = 3
 
 
 def _series(defs: Definitions, name: str, num: Sequence[sp.Expr], b: Sequence[sp.Expr],
@@ -135,11 +143,6 @@ def _cramer(defs: Definitions, name: str, A: list[list[sp.Expr]], rhs: list[sp.E
     # Column j replaced by rhs: the columns {0..m} minus j, rhs moved from last to j.
     nums = [(-1) ** (m - 1 - j) * minor(tuple(c for c in range(m + 1) if c != j)) for j in range(m)]
     return det, nums
-
-
-#: Steps of iterative refinement on the Sylvester residual (exact arithmetic: the
-#: residual is zero and so is every correction).
-REFINEMENT_STEPS = 3
 
 
 def _minimal(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr]

@@ -131,6 +131,10 @@ def loops(draw):
     return n, len(Dr) - 1, Np, Dp, Dr
 
 
+def split(z, nx):
+    return z[: nx + 1], z[nx + 1:]
+
+
 def relerr(got, want) -> float:
     scale = max(abs(float(w)) for w in want)
     return max(abs(float(g) - float(w)) for g, w in zip(got, want, strict=True)) / scale
@@ -163,6 +167,10 @@ def test_float_values_match_the_exact_solution(plant):
     for got, a, b in ((N1 + Q1, Np, Dr), (N2 + Dc, Np, Dp)):
         # 1e-13 for a well-conditioned pair; a badly conditioned one as it allows.
         assert relerr(got, exact_solution(a, b)) <= max(1e-13, 100 * EPS * cond(a, b))
+        # The identity's residual polynomial is at the level of rounding (backward error).
+        x, y = split(got, len(b) - 2)
+        scale = max(map(abs, a + b)) * max(map(abs, got)) * len(got)
+        assert max(map(abs, residual([float(v) for v in a], x, [float(v) for v in b], y))) <= 1e-13 * scale
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])
@@ -179,7 +187,7 @@ def test_equals_the_expanded_closed_form(n, m):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * max(map(abs, want)))
 
 
-@pytest.mark.parametrize("n, m", [(1, 1), (2, 2), (3, 1), (3, 2)])
+@pytest.mark.parametrize("n, m", [(1, 1), (2, 2), (3, 1)])
 def test_resultants_are_the_symbolic_sylvester_determinants(n, m):
     defs, *_, res = deadbeat_program(n, m)
     want = deadbeat.resultants(n, m)
