@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 1a727164f493802725b9999c77a57241aa4a8c671d2830fe857ac1986909b534.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: f07d353c6edb5336a7fac3751bacbfe0537abeba7988f1c765e42d8297ac4f32.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

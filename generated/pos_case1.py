@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 1a727164f493802725b9999c77a57241aa4a8c671d2830fe857ac1986909b534.
+Derivation hash: 48641a6b98dbfbed; spec hash: f07d353c6edb5336a7fac3751bacbfe0537abeba7988f1c765e42d8297ac4f32.
 
 Design parameters::
 

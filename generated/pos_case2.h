@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 2f01e8c3b8098c2d0b3a62923fa69f6ce02360c11c60514dd6bfb5c4bcf5ba1d.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: a6128e1034886868ebdb3fd8c96cc53c05fd4126545e792598d69a633a1995cd.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

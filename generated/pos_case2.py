@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 2f01e8c3b8098c2d0b3a62923fa69f6ce02360c11c60514dd6bfb5c4bcf5ba1d.
+Derivation hash: 48641a6b98dbfbed; spec hash: a6128e1034886868ebdb3fd8c96cc53c05fd4126545e792598d69a633a1995cd.
 
 Design parameters::
 

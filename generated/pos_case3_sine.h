@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 48b18c2058cbecb6af5ecf3a47378345486284c0f3ba1a45130138d41f08dc73.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: f7d4e942e40a0a8c0026179f18ce575c4b3a445caeaa781bf38be1d1b6cb8d50.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

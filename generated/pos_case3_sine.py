@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 48b18c2058cbecb6af5ecf3a47378345486284c0f3ba1a45130138d41f08dc73.
+Derivation hash: 48641a6b98dbfbed; spec hash: f7d4e942e40a0a8c0026179f18ce575c4b3a445caeaa781bf38be1d1b6cb8d50.
 
 Design parameters::
 

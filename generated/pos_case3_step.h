@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 4c5cb375897b177482acec52df09a2dce2e5a18db1fdd6cf16f4f0747234957a.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 9a2cb825a49d5167a96db95f52bbb642f9de703da1528f81bf7db26460845bf7.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 4c5cb375897b177482acec52df09a2dce2e5a18db1fdd6cf16f4f0747234957a.
+Derivation hash: 48641a6b98dbfbed; spec hash: 9a2cb825a49d5167a96db95f52bbb642f9de703da1528f81bf7db26460845bf7.
 
 Design parameters::
 

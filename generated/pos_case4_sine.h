@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: f5faebbb30bc91220195031269297c8b774b001e4fd8b11fe81ebd50b323f478.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 7b4c90d22dbfa2a332730f026a0a1f4501c65fee8aeb35cd3be31df07f67f271.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

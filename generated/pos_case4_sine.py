@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: f5faebbb30bc91220195031269297c8b774b001e4fd8b11fe81ebd50b323f478.
+Derivation hash: 48641a6b98dbfbed; spec hash: 7b4c90d22dbfa2a332730f026a0a1f4501c65fee8aeb35cd3be31df07f67f271.
 
 Design parameters::
 

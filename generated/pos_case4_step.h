@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 35e856e7e8bf2af2789f45c4ecdb28e2bc21274d022d86686154957184b210f0.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 0d354806be6100d88ccc8b24928676492f19400e0b81c94ff9a682d201ff33cd.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

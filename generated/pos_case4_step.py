@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 35e856e7e8bf2af2789f45c4ecdb28e2bc21274d022d86686154957184b210f0.
+Derivation hash: 48641a6b98dbfbed; spec hash: 0d354806be6100d88ccc8b24928676492f19400e0b81c94ff9a682d201ff33cd.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 747085ad70743390b3ac59912f615eb6e9e6e6999fbb001c8e3d0a57af51cd1c.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 6b6eba7bdfcafe31a87ee79b41ea76da8cedb2bcd8e65935197d773dfcd05016.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 747085ad70743390b3ac59912f615eb6e9e6e6999fbb001c8e3d0a57af51cd1c.
+Derivation hash: 48641a6b98dbfbed; spec hash: 6b6eba7bdfcafe31a87ee79b41ea76da8cedb2bcd8e65935197d773dfcd05016.
 
 Design parameters::
 

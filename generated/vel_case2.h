@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 7a76a30a4b74f559914f88c4e913224ef81d2b67fa5c040f29360664cc2022e3.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: d3ef4c2ade6514c3ebb56ed31e2522f194f0dae456ac6f1ed09a602459dd7360.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

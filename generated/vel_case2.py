@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 7a76a30a4b74f559914f88c4e913224ef81d2b67fa5c040f29360664cc2022e3.
+Derivation hash: 48641a6b98dbfbed; spec hash: d3ef4c2ade6514c3ebb56ed31e2522f194f0dae456ac6f1ed09a602459dd7360.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 85bbad8c2931c271c06e381455a1f20e06cfd6ebdcc4616038cac0584c2cc5ab.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: c316d271d7480dcf9d97c465bf9b9e614d60b938362aac932c535b94acdc5ab6.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 85bbad8c2931c271c06e381455a1f20e06cfd6ebdcc4616038cac0584c2cc5ab.
+Derivation hash: 48641a6b98dbfbed; spec hash: c316d271d7480dcf9d97c465bf9b9e614d60b938362aac932c535b94acdc5ab6.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: 24af133000e5b25425d536d5d862d39a6d2882d9af10cc2c770914c54acb2eef.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 6643123f679370fb8ad1f7bd326f07d042bd6ec8e0eb8c9c230eb1e04c21344d.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

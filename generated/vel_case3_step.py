@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: 24af133000e5b25425d536d5d862d39a6d2882d9af10cc2c770914c54acb2eef.
+Derivation hash: 48641a6b98dbfbed; spec hash: 6643123f679370fb8ad1f7bd326f07d042bd6ec8e0eb8c9c230eb1e04c21344d.
 
 Design parameters::
 

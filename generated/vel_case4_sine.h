@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: d370bb7e18c8aa3412ae51642be2ba29d5e4bea734d0c147e25f58dee57a24a4.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 545d2f191eea2e24be180b61ece04302bb454aba9221ea244f62713804fb51aa.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

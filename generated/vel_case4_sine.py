@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: d370bb7e18c8aa3412ae51642be2ba29d5e4bea734d0c147e25f58dee57a24a4.
+Derivation hash: 48641a6b98dbfbed; spec hash: 545d2f191eea2e24be180b61ece04302bb454aba9221ea244f62713804fb51aa.
 
 Design parameters::
 

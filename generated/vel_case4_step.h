@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: a866384e8a8f8dee; spec hash: ca8684de23378f14f884cfc16fd22c3860bb6b664b82bbe63bcdb58bbd7eaebd.
+ * Derivation hash: 48641a6b98dbfbed; spec hash: 2209ef61dcce4d8f07e4484831e3740feeeee7bee25770788d7fe7be65cea466.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

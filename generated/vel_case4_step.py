@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: a866384e8a8f8dee; spec hash: ca8684de23378f14f884cfc16fd22c3860bb6b664b82bbe63bcdb58bbd7eaebd.
+Derivation hash: 48641a6b98dbfbed; spec hash: 2209ef61dcce4d8f07e4484831e3740feeeee7bee25770788d7fe7be65cea466.
 
 Design parameters::
 
