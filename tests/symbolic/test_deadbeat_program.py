@@ -173,6 +173,32 @@ def test_float_values_match_the_exact_solution(plant):
         assert max(map(abs, residual([float(v) for v in a], x, [float(v) for v in b], y))) <= 1e-13 * scale
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
+@pytest.mark.parametrize("m", [1, 2])
+def test_every_order_exactly_and_in_floats(n, m):
+    # Every (n, deg Dr) the described plants need, on seeded loops: Dp stable (roots of
+    # modulus 1.1 .. 4 in q), Dr a step or a ramp, Np random.
+    rng = random.Random(1000 * n + m)
+    checked = 0
+    for _ in range(2):
+        Dp = [Fraction(1)]
+        for _ in range(n):
+            Dp = poly_mul(Dp, [1, -Fraction(rng.choice([-1, 1]) * rng.randint(25, 90), 100)])
+        Np = [Fraction(0)] + [Fraction(rng.randint(-40, 40), rng.randint(1, 9)) for _ in range(n - 1)]
+        Np.append(Fraction(rng.choice([-1, 1]) * rng.randint(1, 40), rng.randint(1, 9)))
+        Dr = [Fraction(1), Fraction(-1)] if m == 1 else [Fraction(1), Fraction(-2), Fraction(1)]
+        if not (coprime(Np, Dp) and coprime(Np, Dr)):
+            continue
+        N1, Q1, N2, Dc, (rt, rf) = program(n, m)(Np, Dp, Dr)
+        assert N1 + Q1 == exact_solution(Np, Dr) and N2 + Dc == exact_solution(Np, Dp)
+        assert (rt, rf) == (sylvester_det(Np, Dr), sylvester_det(Np, Dp))
+        got = program(n, m)(*[list(map(float, p)) for p in (Np, Dp, Dr)])
+        assert relerr(got[0] + got[1], N1 + Q1) <= max(1e-13, 100 * EPS * cond(Np, Dr))
+        assert relerr(got[2] + got[3], N2 + Dc) <= max(1e-13, 100 * EPS * cond(Np, Dp))
+        checked += 1
+    assert checked
+
+
 @pytest.mark.parametrize("n", [1, 2, 3])
 @pytest.mark.parametrize("m", [1, 2])
 def test_equals_the_expanded_closed_form(n, m):
