@@ -5,21 +5,25 @@ systems symbolically and expands the result: exact and compact up to ``deg Np = 
 but its cost grows so fast that ``deg Np = 4`` takes minutes and ``deg Np = 5`` does not
 finish.  :func:`deadbeat_program` gives the same solution as a chain of named
 intermediates (a :class:`~symdesign.symbolic.definitions.Definitions`) that is built
-in a fraction of a second for any degree and evaluated once per parameter set.
+in about a second at ``deg Np = 6`` and evaluated once per parameter set.
 
-The elimination (docs/numerics.md, "The Diophantine equations beyond order 3"): for
-``a X + b Y = 1`` with ``b(0) = 1`` (``Dp`` or ``Dr``) and ``a(0) = 0`` (``Np``),
+The elimination (docs/method.md, section 6, "Beyond order 3"), for ``a X + b Y = 1``
+with ``a(0) = 0`` (``Np``) and ``b(0) = 1`` (``Dp`` or ``Dr``):
 
-* the power series ``h = 1/b`` and ``g = a/b`` are computed by their recurrences
-  (``h_0 = 1``, ``h_i = -sum b_l h_{i-l}``; ``g`` likewise from ``a``) -- products and
-  sums only, since ``b_0 = 1``: this is the elimination of the Sylvester matrix's
-  ``Y`` block, whose pivots are all ``b_0 = 1``;
-* ``Y = (1 - a X)/b`` is a polynomial of degree ``deg a - 1`` exactly when the series
-  coefficients ``deg a .. deg a + deg b - 1`` of ``(1 - a X)/b`` vanish: the
-  ``deg b x deg b`` system ``G x = (h_{deg a + r})_r`` with ``G[r][j] = g_{deg a + r - j}``;
-* ``G`` is solved by Cramer's rule, its determinant and the numerators being the
-  maximal minors of ``[G | h]`` by Laplace expansion along the rows, each minor a named
-  intermediate computed once (``(deg b + 1) 2^deg b`` products at most).
+1. the power series ``g = a/b`` and ``h = 1/b`` by their recurrences (``h_0 = 1``,
+   ``h_i = -sum b_l h_{i-l}``): products and sums only, since ``b_0 = 1``.  This is
+   the elimination of the Sylvester matrix's ``Y`` block, whose pivots are all
+   ``b_0 = 1``;
+2. ``Y = (1 - a X)/b`` is a polynomial of degree ``deg a - 1`` exactly when the series
+   coefficients ``deg a .. deg a + deg b - 1`` of ``(1 - a X)/b`` vanish: the
+   ``deg b x deg b`` system ``G x = (h_{deg a + r})_r`` with
+   ``G[r][j] = g_{deg a + r - j}``;
+3. ``adj G`` from the minors of ``G`` on its first rows and on its last rows (Laplace
+   expansion, each minor named once), ``X = adj(G) h / det G``, ``Y`` from step 2;
+4. :data:`REFINEMENT_STEPS` steps of iterative refinement on the Sylvester residual
+   ``1 - a X - b Y``, through the same ``adj G`` (in exact arithmetic every
+   correction is zero; in floats they recover what the expansion's cancellation
+   loses).
 
 ``det G`` equals the minimal Sylvester determinant up to the sign
 ``(-1)^(deg a deg b)`` (the eliminated block has unit pivots), so the one division of
@@ -33,12 +37,13 @@ determinant is the only other divisor.
 Examples
 --------
 >>> defs, N1, Q1, N2, Dc, res = deadbeat_program(2, 1)
->>> N1
-[dbt_h2/dbt_R]
->>> sp.factor(defs.expand(N1[0]))
--Dr_1**2/(Dr_1*Np_1 - Np_2)
+>>> N1, res["tracking"]
+([dbt_x3_0], dbt_R)
 >>> sp.expand(defs.expand(res["tracking"]))
 -Dr_1*Np_1 + Np_2
+>>> defs.expand(N1[0]).xreplace({sp.Symbol("Np_1", real=True): 1, sp.Symbol("Np_2", real=True): 2,
+...                              sp.Symbol("Dr_1", real=True): -1})
+1/3
 """
 
 from __future__ import annotations
@@ -52,11 +57,14 @@ from symdesign.symbolic import diophantine
 from symdesign.symbolic.deadbeat import coefficient_symbols
 from symdesign.symbolic.definitions import Definitions
 
-__all__ = ["deadbeat_program", "PREFIXES"]
+__all__ = ["deadbeat_program", "PREFIXES", "REFINEMENT_STEPS"]
 
 #: The name prefix of each equation's intermediates: ``dbt_*`` (tracking,
 #: ``Np N1 + Dr Q1 = 1``) and ``dbf_*`` (feedback, ``Np N2 + Dp Dc = 1``).
 PREFIXES = {"tracking": "dbt", "feedback": "dbf"}
+#: Steps of iterative refinement on the Sylvester residual (in exact arithmetic the
+#: residual is zero and so is every correction).
+REFINEMENT_STEPS = 3
 
 
 def _series(defs: Definitions, name: str, num: Sequence[sp.Expr], b: Sequence[sp.Expr],
@@ -71,40 +79,101 @@ def _series(defs: Definitions, name: str, num: Sequence[sp.Expr], b: Sequence[sp
     return out
 
 
+def _minors(A: list[list[sp.Expr]], defs: Definitions, name: str, *, top: bool):
+    """The minors of ``A`` on its first (``top``) or last rows, by Laplace expansion
+    along the row next to them, as a function of the column tuple (ascending); every
+    minor of more than one row is named ``name_<columns>`` once.  Products and sums only."""
+    m = len(A)
+    memo: dict[tuple[int, ...], sp.Expr] = {(): sp.S.One}
+
+    def minor(cols: tuple[int, ...]) -> sp.Expr:
+        if cols in memo:
+            return memo[cols]
+        k = len(cols)
+        row = A[k - 1] if top else A[m - k]
+        terms = []
+        for pos, j in enumerate(cols):
+            if row[j] == 0:
+                continue
+            sub = minor(cols[:pos] + cols[pos + 1:])
+            if sub != 0:
+                terms.append((-1) ** ((k - 1 if top else 0) + pos) * row[j] * sub)
+        value = sp.Add(*terms)
+        if k > 1:
+            value = defs.add(f"{name}_" + "_".join(map(str, cols)), value)
+        memo[cols] = value
+        return value
+
+    return minor
+
+
+def _adjugate(defs: Definitions, name: str, A: list[list[sp.Expr]]
+              ) -> tuple[sp.Expr, list[list[sp.Expr]]]:
+    """``det A`` and ``adj A``: the cofactors by the generalized Laplace expansion over
+    the rows above and below the deleted one, from the minors on the first rows
+    (``name_T_*``) and on the last rows (``name_B_*``).  Products and sums only."""
+    from itertools import combinations
+    m = len(A)
+    top = _minors(A, defs, f"{name}_T", top=True)
+    bottom = _minors(A, defs, f"{name}_B", top=False)
+    det = top(tuple(range(m)))
+    adj = [[sp.S.Zero] * m for _ in range(m)]
+    for r in range(m):                       # the deleted row
+        for j in range(m):                   # the deleted column
+            cols = tuple(c for c in range(m) if c != j)
+            terms = []
+            for picked in combinations(range(m - 1), r):
+                S = tuple(cols[p] for p in picked)
+                rest = tuple(c for c in cols if c not in S)
+                t, b = top(S), bottom(rest)
+                if t != 0 and b != 0:
+                    terms.append((-1) ** (r * (r - 1) // 2 + sum(picked)) * t * b)
+            value = (-1) ** (r + j) * sp.Add(*terms)
+            adj[j][r] = defs.add(f"{name}_A{j}_{r}", value) if m > 1 else sp.S.One
+    return det, adj
+
+
 def _cramer(defs: Definitions, name: str, A: list[list[sp.Expr]], rhs: list[sp.Expr]
             ) -> tuple[sp.Expr, list[sp.Expr]]:
     """``det A`` and the numerators ``adj(A) rhs`` (Cramer's rule), from the maximal
-    minors of ``[A | rhs]`` by Laplace expansion along the rows, every minor of more
-    than one row named ``name_<columns>`` once.  Products and sums only."""
+    minors of ``[A | rhs]`` on its first rows.  Products and sums only."""
     m = len(A)
-    rows = [list(A[r]) + [rhs[r]] for r in range(m)]
-    minors: dict[tuple[int, ...], sp.Expr] = {}
-
-    def minor(cols: tuple[int, ...]) -> sp.Expr:
-        # The minor of the first len(cols) rows and the columns cols (ascending).
-        if cols in minors:
-            return minors[cols]
-        k = len(cols)
-        if k == 1:
-            value = rows[0][cols[0]]
-        else:
-            terms = []
-            for pos, j in enumerate(cols):
-                entry = rows[k - 1][j]
-                if entry == 0:
-                    continue
-                sub = minor(cols[:pos] + cols[pos + 1:])
-                if sub == 0:
-                    continue
-                terms.append((-1) ** (k - 1 + pos) * entry * sub)
-            value = defs.add(f"{name}_" + "_".join(map(str, cols)), sp.Add(*terms))
-        minors[cols] = value
-        return value
-
+    minor = _minors([list(A[r]) + [rhs[r]] for r in range(m)], defs, name, top=True)
     det = minor(tuple(range(m)))
     # Column j replaced by rhs: the columns {0..m} minus j, rhs moved from last to j.
     nums = [(-1) ** (m - 1 - j) * minor(tuple(c for c in range(m + 1) if c != j)) for j in range(m)]
     return det, nums
+
+
+def _minimal(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr]
+             ) -> tuple[list[sp.Expr], list[sp.Expr], sp.Expr]:
+    """The minimal solution of ``a X + b Y = 1`` and ``det G`` (module docstring)."""
+    da, db = len(a) - 1, len(b) - 1
+    g = _series(defs, f"{prefix}_g", a, b, da + db)
+    G = [[g[da + r - j] if da + r - j >= 0 else sp.S.Zero for j in range(db)] for r in range(db)]
+    R, adj = _adjugate(defs, f"{prefix}_G", G)
+    R = defs.add(f"{prefix}_R", R, force=True)
+
+    def solve(c: list[sp.Expr], name: str) -> tuple[list[sp.Expr], list[sp.Expr]]:
+        # a X + b Y = c for X, Y of the minimal degrees: X from G, Y = (c - a X) / b.
+        h = _series(defs, f"{prefix}_{name}h", c, b, da + db)
+        x = [defs.add(f"{prefix}_{name}x{j}", sp.Add(*[adj[j][r] * h[da + r] for r in range(db)]) / R)
+             for j in range(db)]
+        y = [defs.add(f"{prefix}_{name}y{k}", sp.Add(h[k], *[-x[j] * g[k - j] for j in range(min(k, db - 1) + 1)]))
+             for k in range(da)]
+        return x, y
+
+    X, Y = solve([sp.S.One], "")
+    for step in range(1, REFINEMENT_STEPS + 1):
+        res = [sp.Add(sp.S.One if i == 0 else sp.S.Zero,
+                      *[-a[i - j] * X[j] for j in range(db) if 0 <= i - j <= da],
+                      *[-b[i - j] * Y[j] for j in range(da) if 0 <= i - j <= db])
+               for i in range(da + db)]
+        res = [defs.add(f"{prefix}_e{step}_{i}", e) for i, e in enumerate(res)]
+        dX, dY = solve(res, f"d{step}")
+        X = [defs.add(f"{prefix}_x{step}_{j}", X[j] + dX[j]) for j in range(db)]
+        Y = [defs.add(f"{prefix}_y{step}_{k}", Y[k] + dY[k]) for k in range(da)]
+    return X, Y, R
 
 
 def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
@@ -121,15 +190,8 @@ def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
         # Then a X + b Y = 0 has no non-zero solution (X would be a multiple of b):
         # the rank is the number of unknowns, below the number of equations.
         raise diophantine._degree_error(nx, ny, rows, cols, cols, a, b)
-    # The minimal solution: X = x / R, Y = y / R.
-    g = _series(defs, f"{prefix}_g", a, b, da + db)
-    h = _series(defs, f"{prefix}_h", [sp.S.One], b, da + db)
-    G = [[g[da + r - j] if da + r - j >= 0 else sp.S.Zero for j in range(db)] for r in range(db)]
-    R, x = _cramer(defs, f"{prefix}_M", G, [h[da + r] for r in range(db)])
-    R = defs.add(f"{prefix}_R", R, force=True)
-    y = [sp.Add(R * h[k], *[-x[j] * g[k - j] for j in range(min(k, db - 1) + 1)]) for k in range(da)]
+    x, y, R = _minimal(defs, prefix, a, b)
     z = x + [sp.S.Zero] * (nx + 1 - db) + y + [sp.S.Zero] * (ny + 1 - da)
-    den = R
     k = min(nx - db, ny - da) + 1          # the null space's dimension
     if k > 0:
         # Minimum norm: z = z0 + N t, N^T N t = -N^T z0, N's columns the shifts q^i (b, -a).
@@ -143,16 +205,12 @@ def _solve(defs: Definitions, prefix: str, a: list[sp.Expr], b: list[sp.Expr],
                                                  *[a[j] * a[j + d] for j in range(da + 1 - d)]))
              for d in range(k)]
         W = [[c[abs(i - j)] for j in range(k)] for i in range(k)]
-        zn = [defs.add(f"{prefix}_z{i}", zi) for i, zi in enumerate(z)]
-        p = [defs.add(f"{prefix}_p{i}", -sp.Add(*[N[i][r] * zn[r] for r in range(cols) if N[i][r] != 0]))
+        p = [defs.add(f"{prefix}_p{i}", -sp.Add(*[N[i][r] * z[r] for r in range(cols) if N[i][r] != 0]))
              for i in range(k)]
         detW, t = _cramer(defs, f"{prefix}_W", W, p)
-        detW = defs.add(f"{prefix}_detW", detW)
-        t = [defs.add(f"{prefix}_t{i}", ti) for i, ti in enumerate(t)]
-        z = [sp.Add(detW * zn[r], *[N[i][r] * t[i] for i in range(k) if N[i][r] != 0])
-             for r in range(cols)]
-        den = defs.add(f"{prefix}_D", R * detW)
-    z = [zi / den for zi in z]
+        detW = defs.add(f"{prefix}_detW", detW, force=True)
+        t = [defs.add(f"{prefix}_t{i}", ti / detW) for i, ti in enumerate(t)]
+        z = [sp.Add(z[r], *[N[i][r] * t[i] for i in range(k) if N[i][r] != 0]) for r in range(cols)]
     return z[: nx + 1], z[nx + 1:], (-1) ** (da * db) * R
 
 
