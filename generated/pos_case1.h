@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case1: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 97079972c027c0ad1ab547bf4b2a61fed9531288f2f6a8287e2430deb7139aef.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: 85954d068a126b265aac415037eb83055527e2981bf968415fc76ebcc5df6d51.
  */
 #ifndef POS_CASE1_H
 #define POS_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 97079972c027c0ad1ab547bf4b2a61fed9531288f2f6a8287e2430deb7139aef.
+Derivation hash: 5611ebdf619ba72d; spec hash: 85954d068a126b265aac415037eb83055527e2981bf968415fc76ebcc5df6d51.
 
 Design parameters::
 

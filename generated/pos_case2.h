@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case2: position loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 5799f36394b3b87a9e8ce940dea62a50ffc8050b5795791c2a8afbe036f71db0.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: e7db12cee7b8418d4e15c7005bd78209444b5d157c8233616817c1dd7b802c3b.
  */
 #ifndef POS_CASE2_H
 #define POS_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 5799f36394b3b87a9e8ce940dea62a50ffc8050b5795791c2a8afbe036f71db0.
+Derivation hash: 5611ebdf619ba72d; spec hash: e7db12cee7b8418d4e15c7005bd78209444b5d157c8233616817c1dd7b802c3b.
 
 Design parameters::
 

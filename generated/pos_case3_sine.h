@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 56abbe21e392724b37b30d29ddf1f3dc38e62dab4bd739058bd1a8c74289869f.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: da4e09721494e61da2312f93eb79cab05c2c38cb57999320f8f5a8e488f7b2ce.
  */
 #ifndef POS_CASE3_SINE_H
 #define POS_CASE3_SINE_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 56abbe21e392724b37b30d29ddf1f3dc38e62dab4bd739058bd1a8c74289869f.
+Derivation hash: 5611ebdf619ba72d; spec hash: da4e09721494e61da2312f93eb79cab05c2c38cb57999320f8f5a8e488f7b2ce.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case3_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 794e6e64f8f69a5bffe3c31af77f3e94cf3f256c663909056060d5f2b5b4139c.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: e0c7b91483163f763774be9ca44e8f8d81d1d7192a410dc054a9e4b13e751850.
  */
 #ifndef POS_CASE3_STEP_H
 #define POS_CASE3_STEP_H

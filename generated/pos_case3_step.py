@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 794e6e64f8f69a5bffe3c31af77f3e94cf3f256c663909056060d5f2b5b4139c.
+Derivation hash: 5611ebdf619ba72d; spec hash: e0c7b91483163f763774be9ca44e8f8d81d1d7192a410dc054a9e4b13e751850.
 
 Design parameters::
 

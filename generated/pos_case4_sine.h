@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_sine: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 4b2dd7efd3940a8a62f95f178b8c5b6dbe459ec946a0871e63dbe8bec64d0778.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: 2dccb9faf36c270c3e425b0734d9820c1309bfa66c79acfcc7a4380e462a87d4.
  */
 #ifndef POS_CASE4_SINE_H
 #define POS_CASE4_SINE_H

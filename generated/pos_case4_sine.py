@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 4b2dd7efd3940a8a62f95f178b8c5b6dbe459ec946a0871e63dbe8bec64d0778.
+Derivation hash: 5611ebdf619ba72d; spec hash: 2dccb9faf36c270c3e425b0734d9820c1309bfa66c79acfcc7a4380e462a87d4.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller pos_case4_step: position loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: f266931ff4cfd5818287dc5ad645554f74d1f5859c86897dfbd437d689d40c1a.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: d6a4ad30a0101d878d59636cb1740cf1619687c7366df6d5c986b4e074b62534.
  */
 #ifndef POS_CASE4_STEP_H
 #define POS_CASE4_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: f266931ff4cfd5818287dc5ad645554f74d1f5859c86897dfbd437d689d40c1a.
+Derivation hash: 5611ebdf619ba72d; spec hash: d6a4ad30a0101d878d59636cb1740cf1619687c7366df6d5c986b4e074b62534.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case1: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 889c29ccc394603da7eda97140cf0dcd6043acca7e3b75eeadc4801d79a9a4e3.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: 1516526b6d165f00e46a60d96179c75ed01e67daa46f4457790aaacaea9b90ed.
  */
 #ifndef VEL_CASE1_H
 #define VEL_CASE1_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 889c29ccc394603da7eda97140cf0dcd6043acca7e3b75eeadc4801d79a9a4e3.
+Derivation hash: 5611ebdf619ba72d; spec hash: 1516526b6d165f00e46a60d96179c75ed01e67daa46f4457790aaacaea9b90ed.
 
 Design parameters::
 

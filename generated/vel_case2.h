@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case2: velocity loop, pole_placement.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: e74a4af0ac437575cbf7cc326739121cbe0dffa163e2385acd04555af2c08f15.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: b086851f608a3ed4a80651e8b06af022bab671e7627fb84244f8d27b554294d4.
  */
 #ifndef VEL_CASE2_H
 #define VEL_CASE2_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y`` (pole placement: ``c =
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: e74a4af0ac437575cbf7cc326739121cbe0dffa163e2385acd04555af2c08f15.
+Derivation hash: 5611ebdf619ba72d; spec hash: b086851f608a3ed4a80651e8b06af022bab671e7627fb84244f8d27b554294d4.
 
 Design parameters::
 

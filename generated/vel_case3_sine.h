@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 9a333b91d79e6c607a8ff12500d8be59cc3555ab521811cfc4dc5adaa8d168fc.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: a9537f53f0eaa8985a8c4377d8378b3d61398d38948d1997964cd265fa9c2325.
  */
 #ifndef VEL_CASE3_SINE_H
 #define VEL_CASE3_SINE_H

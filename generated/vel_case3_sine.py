@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 9a333b91d79e6c607a8ff12500d8be59cc3555ab521811cfc4dc5adaa8d168fc.
+Derivation hash: 5611ebdf619ba72d; spec hash: a9537f53f0eaa8985a8c4377d8378b3d61398d38948d1997964cd265fa9c2325.
 
 Design parameters::
 

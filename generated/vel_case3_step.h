@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case3_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: f2714a779c1c14e5404b35d5c1ad58665fadd5ce73db4e64888754855c1115b3.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: fd14b3ee65206afbe365b1eb6b832b25289176e473d5ad87b365e48a26955bf5.
  */
 #ifndef VEL_CASE3_STEP_H
 #define VEL_CASE3_STEP_H

@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: f2714a779c1c14e5404b35d5c1ad58665fadd5ce73db4e64888754855c1115b3.
+Derivation hash: 5611ebdf619ba72d; spec hash: fd14b3ee65206afbe365b1eb6b832b25289176e473d5ad87b365e48a26955bf5.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_sine: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: 99ffea96fcbd99d7f76a203ae85816f0c73af4e184749a39b83e6123c3bc2871.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: db35001bdd00c9e5d49e4b9a85218812924601cc4f98c9d93d9e0a984ba38a2a.
  */
 #ifndef VEL_CASE4_SINE_H
 #define VEL_CASE4_SINE_H

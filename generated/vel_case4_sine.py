@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: 99ffea96fcbd99d7f76a203ae85816f0c73af4e184749a39b83e6123c3bc2871.
+Derivation hash: 5611ebdf619ba72d; spec hash: db35001bdd00c9e5d49e4b9a85218812924601cc4f98c9d93d9e0a984ba38a2a.
 
 Design parameters::
 

@@ -3,7 +3,7 @@
  *
  * Digital controller vel_case4_step: velocity loop, deadbeat.
  * Outer loop at T = 0.01 s, inner loop at Ti = 0.0005 s (20 per outer sample).
- * Derivation hash: 7e0cad20d885ccc0; spec hash: f4cd47e96772f6e83f081c31e8813459f96cace2202264590e4f7814a800851a.
+ * Derivation hash: 5611ebdf619ba72d; spec hash: e7558356c78b7a0bb99e15e409e525d370ce3997656078e5b5da0b72471b731f.
  */
 #ifndef VEL_CASE4_STEP_H
 #define VEL_CASE4_STEP_H

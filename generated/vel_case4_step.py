@@ -6,7 +6,7 @@ Outer loop at T = 0.01 s: ``Dc(q) c = N1(q) r - N2(q) y``.
 Inner loop at Ti = 0.0005 s (20 per outer sample): forward Euler: w[k+1] = w[k] + Ti Pv (rv[k] - v[k]); integration is held while the motor force is saturated and the error drives it further (conditional-integration anti-windup).
 
 Limits: |u| <= unlimited, |c| <= unlimited.
-Derivation hash: 7e0cad20d885ccc0; spec hash: f4cd47e96772f6e83f081c31e8813459f96cace2202264590e4f7814a800851a.
+Derivation hash: 5611ebdf619ba72d; spec hash: e7558356c78b7a0bb99e15e409e525d370ce3997656078e5b5da0b72471b731f.
 
 Design parameters::
 
