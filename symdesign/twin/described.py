@@ -547,7 +547,7 @@ def described_design(cfg: Config) -> dict:
         else:
             lp2 = math.log(d.overshoot / 100.0) ** 2
             zeta = math.sqrt(lp2 / (lp2 + math.pi ** 2))
-    rho = float(getattr(d, "pole_ratio", 5.0))
+    rho = float(d.rho)
     tau = settling_time(target_polynomial(d.loop, d.method, n, 1.0, zeta, rho))
     wn = tau / float(d.settling_time)
     target = target_polynomial(d.loop, d.method, n, wn, zeta, rho)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import types
 
 import numpy as np
 import pytest
@@ -44,9 +43,8 @@ def make(plant: dict, **design):
 
 
 def with_pole_ratio(cfg, rho):
-    """``cfg`` with ``[design] pole_ratio = rho`` (read by the twin with getattr, default 5)."""
-    fields = {f.name: getattr(cfg.design, f.name) for f in dataclasses.fields(cfg.design)}
-    return dataclasses.replace(cfg, design=types.SimpleNamespace(**{**fields, "pole_ratio": rho}))
+    """``cfg`` with ``[design] pole_ratio = rho``."""
+    return dataclasses.replace(cfg, design=dataclasses.replace(cfg.design, pole_ratio=rho))
 
 
 # ----------------------------------------------------------------------- linearization
