@@ -71,8 +71,8 @@ def _cmd_design(args) -> int:
               f"alone {a['placement_settling_time']:.4g} s")
     print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
     if "margins" not in out:
-        print(f"  plant.structure = {cfg.plant.structure!r}: margins and the other commands (check, "
-              "generate, simulate) are not available for it yet")
+        print(f"  plant.structure = {cfg.plant.structure!r}: margins are not computed for it yet "
+              "(check, generate, simulate and validate run on it)")
         return EXIT_OK
     print(margins_block(out["margins"]))
     print(compensator_line(out))

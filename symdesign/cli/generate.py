@@ -63,7 +63,7 @@ def _cmd_generate(args) -> int:
 
     from symdesign.codegen.generate import generate, parse_languages
     langs = parse_languages(args.lang)
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, any_structure=True)
     name = args.name if args.name is not None else Path(args.config).stem
     _warn_unstable_compensator(cfg)
     with warnings.catch_warnings(record=True) as caught:

@@ -94,7 +94,7 @@ def _cmd_simulate(args) -> int:
     from symdesign.sim.exact import simulate
     from symdesign.sim.loader import generated_controller
     from symdesign.sim.metrics import metrics
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, any_structure=True)
     sc = _scenario(args, cfg)
     _check_outputs(args)                       # a bad --trace or --plot fails before the run
     if args.controller == "generated":
@@ -195,7 +195,7 @@ def _cmd_validate(args) -> int:
     from symdesign.verify.validate import VALIDATE_MIN_SAMPLES, validate
     if not (args.tol > 0 and math.isfinite(args.tol)):
         raise SymdesignError(f"--tol {args.tol!r} must be a positive number")
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, any_structure=True)
     check_work(cfg.design.sample_time, cfg.design.inner_ratio, args.duration,
                min_samples=VALIDATE_MIN_SAMPLES, what="--duration")
     if args.controller:

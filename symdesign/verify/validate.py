@@ -86,7 +86,8 @@ def validate(cfg: Config, controller: Any, *, duration: float = 0.5, tol: float 
         # Effort-limited deadbeat: the law's N1, Q1 are the chosen free parameters' solution.
         numeric = {**numeric, "N1": d.N1, "Q1": d.Q1}
     twin = twin_law(cfg, numeric)
-    twin_gains = Gains(K=tuple(numeric["K"]), Pv=numeric["Pv"], Pp=numeric["Pp"])
+    twin_gains = Gains(K=tuple(numeric["K"]), Pv=numeric["Pv"], Pp=numeric["Pp"],
+                       states=tuple(numeric.get("states", ())))
     if cfg.compensation.enabled:
         inners = tuple(i for i in inners if i == "digital") or ("digital",)
     out = {}

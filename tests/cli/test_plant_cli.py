@@ -1,5 +1,5 @@
-"""derive on a described plant prints its linear model, design designs it; the other commands
-refuse it."""
+"""derive on a described plant prints its linear model; design, check, generate, simulate and
+validate run on it; the other commands refuse it in one line."""
 
 from __future__ import annotations
 
@@ -43,12 +43,32 @@ def test_derive_shows_the_linear_model_and_its_conditions(config, capsys):
     assert "controllable iff Ne(Kt, 0)" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("command", [["check"], ["generate", "--out", "x"], ["simulate"], ["margins"]])
+@pytest.mark.parametrize("command", [["margins"], ["locus"], ["effort"], ["compare"],
+                                     ["sweep", "--vary", "J=±10%", "--samples", "2"]])
 def test_commands_not_available_for_it_yet_refuse_it_in_one_line(config, capsys, command):
     argv = [command[0], config, *command[1:]]
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "is not available yet for this structure (its loop design is)" in err
+    assert err.count("\n") == 1 and "is not available yet for this structure" in err
+    assert "'symdesign design', 'check', 'generate', 'simulate', 'validate' and 'derive' run on it" in err
+
+
+def test_the_example_runs_through_check_generate_simulate_and_validate(tmp_path, capsys):
+    example = "examples/rigid_current.toml"
+    assert main(["check", example]) == 0
+    assert capsys.readouterr().out.rstrip().splitlines()[-1].startswith("agree")
+    assert main(["generate", example, "--out", str(tmp_path / "gen")]) == 0
+    text = (tmp_path / "gen" / "rigid_current.py").read_text()
+    assert "def inner_step(self, c: float, q: float, v: float, i: float) -> float:" in text
+    assert '#define RIGID_CURRENT_STATES "q,v,i"' in (tmp_path / "gen" / "rigid_current.h").read_text()
+    capsys.readouterr()
+    trace = tmp_path / "trace.csv"
+    assert main(["simulate", example, "--duration", "0.2", "--json", "--trace", str(trace)]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert m["settling_time"] < 0.05 and abs(m["steady_state_error"]) < 0.01
+    assert trace.read_text().splitlines()[0] == "t,r,y,c,u,q,v,i"
+    assert main(["validate", example, "--duration", "0.1"]) == 0
+    assert capsys.readouterr().out.rstrip().splitlines()[-1].startswith("agree")
 
 
 def test_a_bad_equation_is_one_line_on_derive(tmp_path, capsys):
