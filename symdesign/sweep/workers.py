@@ -18,6 +18,7 @@ from symdesign.config import Config, config_from_dict
 from symdesign.sim.batch import BATCH_PARAMETERS, coverage, simulate_batch_metrics
 from symdesign.sim.exact import Scenario, SimulationError, simulate
 from symdesign.sim.metrics import METRIC_KEYS, metrics
+from symdesign.sweep.allocator import tune_allocator
 
 __all__ = ["simulate_chunk"]
 
@@ -61,7 +62,11 @@ def simulate_chunk(task: dict[str, Any]) -> list[tuple]:
     metrics straight from the batched arrays, no trajectory); the others one by
     one by :func:`symdesign.sim.exact.simulate`.  Which path a row takes, and its bits,
     depend only on the row, never on the other rows of its chunk.
+
+    In a process whose environment pins glibc's trim threshold (a Dask worker), the
+    allocator's thresholds are raised first (:func:`symdesign.sweep.allocator.tune_allocator`).
     """
+    tune_allocator()
     cfg = config_from_dict(task["config"])
     scenario = Scenario(**task["scenario"])
     ctl = _controller_class(task["source"])()
