@@ -47,7 +47,7 @@ from symdesign.config import Config
 from symdesign.config.equation_text import SideValues, compile_side, split_equation
 from symdesign.config.plant_description import PlantDescription
 from symdesign.errors import ConfigError, ParameterError
-from symdesign.twin.discrete import _floats, _reference_q, _solve_diophantine, _strip_leading, _tf_arrays, _zoh_q
+from symdesign.twin.discrete import _floats, outer_design
 
 __all__ = ["LinearPlant", "LoopModel", "linearize_at_rest", "target_polynomial", "settling_time",
            "ITAE", "MAX_LOOP_ORDER", "described_design"]
@@ -571,17 +571,6 @@ def described_design(cfg: Config) -> dict:
                               f"model's ({', '.join(model.states)}); use deadbeat_model = 'design'")
         A_loop, B_loop = viscous.A, viscous.B
     cl = _augmented(model, A_loop, B_loop, K, Pv, Pp)
-    num, den = _tf_arrays(cl)
-    num = _strip_leading(num, den)
-    Np, Dp = _zoh_q(cl, T)
-    Nr, Dr = _reference_q(cfg.reference, T)
-    if d.controller == "deadbeat":
-        N1, Q1 = _solve_diophantine(Np, Dr, d.tracking_degrees, ("Np", "Dr", "N1", "Q1"))
-        N2, Dc = _solve_diophantine(Np, Dp, d.feedback_degrees, ("Np", "Dp", "N2", "Dc"))
-        dioph: dict[str, Any] = {"N1": _floats(N1), "Q1": _floats(Q1),
-                                 "N2": _floats(N2), "Dc": _floats(Dc)}
-    else:
-        dioph = {"N1": None, "Q1": None, "N2": None, "Dc": None}
     return {
         "zeta": zeta,
         "wn": float(wn),
@@ -589,12 +578,7 @@ def described_design(cfg: Config) -> dict:
         "Pv": Pv,
         "Pp": Pp,
         "target": {"den": _floats(target)},
-        "Tf": {"num": _floats(num), "den": _floats(den)},
-        "Np": _floats(Np),
-        "Dp": _floats(Dp),
-        "Nr": _floats(Nr),
-        "Dr": _floats(Dr),
-        **dioph,
+        **outer_design(cl, cfg),
         "controllable": controllable,
         "observable": observable,
         "T": T,

@@ -20,7 +20,6 @@ Conventions (docs/method.md §2-§6):
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import control
 import numpy as np
@@ -36,6 +35,7 @@ from symdesign.twin.discrete import (  # noqa: F401 (_common_root, _sylvester: t
     _sylvester,
     _tf_arrays,
     _zoh_q,
+    outer_design,
 )
 
 __all__ = ["numeric_design"]
@@ -420,19 +420,6 @@ def numeric_design(cfg: Config) -> dict:
     else:
         A_loop, B_loop, _ = _plant_matrices(d.loop, p.J, p.Fv)
     cl = _closed_loop(d.loop, A_loop, B_loop, K, Pv, Pp)
-    num, den = _tf_arrays(cl)
-    num = _strip_leading(num, den)
-
-    Np, Dp = _zoh_q(cl, T)
-    Nr, Dr = _reference_q(cfg.reference, T)
-
-    if d.controller == "deadbeat":
-        N1, Q1 = _solve_diophantine(Np, Dr, d.tracking_degrees, ("Np", "Dr", "N1", "Q1"))
-        N2, Dc = _solve_diophantine(Np, Dp, d.feedback_degrees, ("Np", "Dp", "N2", "Dc"))
-        dioph: dict[str, Any] = {"N1": _floats(N1), "Q1": _floats(Q1),
-                                 "N2": _floats(N2), "Dc": _floats(Dc)}
-    else:
-        dioph = {"N1": None, "Q1": None, "N2": None, "Dc": None}
 
     # Gains in the documented order: velocity [K]; position [K1 (on v), K2 (on q)].
     gains = [float(K[0])] if d.loop == "velocity" else [float(K[1]), float(K[0])]
@@ -444,12 +431,7 @@ def numeric_design(cfg: Config) -> dict:
         "Pv": Pv,
         "Pp": Pp,
         "target": {"den": _floats(target)},
-        "Tf": {"num": _floats(num), "den": _floats(den)},
-        "Np": _floats(Np),
-        "Dp": _floats(Dp),
-        "Nr": _floats(Nr),
-        "Dr": _floats(Dr),
-        **dioph,
+        **outer_design(cl, cfg),
         "controllable": controllable,
         "observable": observable,
         "T": T,

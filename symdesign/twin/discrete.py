@@ -24,7 +24,7 @@ from typing import Any
 import control
 import numpy as np
 
-from symdesign.config import Reference
+from symdesign.config import Config, Reference
 from symdesign.errors import DegreeError, NotCoprimeError, ParameterError
 
 #: Relative distance below which two roots count as one common root.
@@ -349,3 +349,33 @@ def _floats(x: Any) -> list[float]:
     list of float
     """
     return [float(v) for v in np.asarray(x, dtype=float).ravel()]
+
+
+def outer_design(cl: control.StateSpace, cfg: Config) -> dict[str, Any]:
+    """Everything of a design that follows from its inner closed loop ``cl`` (from ``r`` to
+    the output ``y``): ``Tf``, its ZOH ``Np, Dp``, the reference's ``Nr, Dr`` and, for the
+    deadbeat controller, ``N1, Q1, N2, Dc`` (``None`` otherwise), as plain lists.
+
+    Examples
+    --------
+    >>> from symdesign.config import config_from_dict
+    >>> cfg = config_from_dict({"plant": {"J": 1.0, "Fc": 0.0, "Fv": 0.0},
+    ...                         "design": {"loop": "velocity", "Pv": 1.0, "sample_time": 0.1}})
+    >>> out = outer_design(control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), cfg)
+    >>> [round(c, 6) for c in out["Np"]], [round(c, 6) for c in out["Dp"]]
+    ([0.0, 0.095163], [1.0, -0.904837])
+    """
+    d = cfg.design
+    T = float(d.sample_time)
+    num, den = _tf_arrays(cl)
+    num = _strip_leading(num, den)
+    Np, Dp = _zoh_q(cl, T)
+    Nr, Dr = _reference_q(cfg.reference, T)
+    out: dict[str, Any] = {"Tf": {"num": _floats(num), "den": _floats(den)},
+                           "Np": _floats(Np), "Dp": _floats(Dp), "Nr": _floats(Nr), "Dr": _floats(Dr),
+                           "N1": None, "Q1": None, "N2": None, "Dc": None}
+    if d.controller == "deadbeat":
+        N1, Q1 = _solve_diophantine(Np, Dr, d.tracking_degrees, ("Np", "Dr", "N1", "Q1"))
+        N2, Dc = _solve_diophantine(Np, Dp, d.feedback_degrees, ("Np", "Dp", "N2", "Dc"))
+        out.update({"N1": _floats(N1), "Q1": _floats(Q1), "N2": _floats(N2), "Dc": _floats(Dc)})
+    return out
