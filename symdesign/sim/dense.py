@@ -233,7 +233,7 @@ _GRIDS_SIZE = 64
 
 def _grid_rows(M: np.ndarray, OUT: np.ndarray, hd: float, per_step: int
                ) -> tuple[np.ndarray, np.ndarray]:
-    """``OUT e^{M i hd}`` for ``i = 0 .. per_step`` (shape ``(per_step + 1, 5, n)``), and
+    """``OUT e^{M i hd}`` for ``i = 0 .. per_step`` (shape ``(per_step + 1, rows, n)``), and
     the same for ``i >= 1`` laid out for ``Z @ G`` (shape ``(5, n, per_step)``); made once
     per process for the same arguments (the last :data:`_GRIDS_SIZE` kept)."""
     key = (M.tobytes(), OUT.tobytes(), float(hd), int(per_step))

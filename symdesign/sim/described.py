@@ -53,11 +53,8 @@ Examples
 from __future__ import annotations
 
 import math
-import threading
-from collections import OrderedDict
 
 import numpy as np
-import scipy.linalg
 
 from symdesign.config import Config
 from symdesign.sim.controller import (
@@ -67,7 +64,7 @@ from symdesign.sim.controller import (
     feedback_states,
     measured_states,
 )
-from symdesign.sim.dense import reference_values
+from symdesign.sim.dense import _grid_rows, reference_values
 from symdesign.sim.linear_plant import LinearPlant, linear_plant
 from symdesign.sim.propagation import ModeMaps, mode_maps
 from symdesign.sim.sampling import DIVERGENCE_BOUND, check_chatter, divergence_bound, finite, timing
@@ -453,7 +450,7 @@ def _trajectory(cfg, loop, T, out, modes, Zs, sample_modes, starts, step_modes, 
                 stop = min(int(np.searchsorted(offsets, b, side="right")), limit)
                 if first >= stop:
                     continue
-                D = _grid_rows(modes.matrix(ma)[0], out(ma), hd, per_step)
+                D = _grid_rows(modes.matrix(ma)[0], out(ma), hd, per_step)[0]
                 if j == 0:
                     rows = D[1 + first: 1 + stop] @ za
                 else:
@@ -490,31 +487,3 @@ def _trajectory(cfg, loop, T, out, modes, Zs, sample_modes, starts, step_modes, 
         states={s: V[:, lp.index(s)] for s in others},
         statesk={s: Zk[:, lp.index(s)] for s in others},
         site_modes={s: M[:, i] for i, s in enumerate(lp.sites)})
-
-
-_GRIDS: OrderedDict = OrderedDict()
-_GRIDS_LOCK = threading.Lock()
-_GRIDS_SIZE = 64
-
-
-def _grid_rows(M: np.ndarray, OUT: np.ndarray, hd: float, per_step: int) -> np.ndarray:
-    """``OUT e^{M i hd}`` for ``i = 0 .. per_step`` (shape ``(per_step + 1, rows, n)``),
-    made once per process for the same arguments."""
-    key = (M.tobytes(), OUT.tobytes(), float(hd), int(per_step))
-    with _GRIDS_LOCK:
-        got = _GRIDS.get(key)
-        if got is not None:
-            _GRIDS.move_to_end(key)
-            return got
-    E = scipy.linalg.expm(M * hd)
-    D = np.empty((per_step + 1, OUT.shape[0], M.shape[0]))
-    P = np.eye(M.shape[0])
-    for i in range(per_step + 1):
-        D[i] = OUT @ P
-        P = E @ P
-    D.setflags(write=False)
-    with _GRIDS_LOCK:
-        _GRIDS[key] = D
-        while len(_GRIDS) > _GRIDS_SIZE:
-            _GRIDS.popitem(last=False)
-    return D
