@@ -40,9 +40,8 @@ def _cmd_design(args) -> int:
     from symdesign.designs.margins import robustness
     cfg = load_config(args.config, args.overrides, any_structure=True)
     d = design(cfg)
-    # The margins and the compensator's poles (docs/margins.md) join the design's own keys;
-    # a described plant's (docs/plants.md) are not derived yet.
-    out = {**d.to_dict(), **(robustness(d) if cfg.plant.is_rigid else {})}
+    # The margins and the compensator's poles (docs/margins.md) join the design's own keys.
+    out = {**d.to_dict(), **robustness(d)}
     if args.json:
         print(json.dumps(json_safe(out), indent=2, sort_keys=True))
         return EXIT_OK
@@ -70,10 +69,6 @@ def _cmd_design(args) -> int:
               "or numerically degenerate loop: check the gains and the times); pole placement "
               f"alone {a['placement_settling_time']:.4g} s")
     print(f"  controllable: {out['controllable']}   observable: {out['observable']}")
-    if "margins" not in out:
-        print(f"  plant.structure = {cfg.plant.structure!r}: margins are not computed for it yet "
-              "(check, generate, simulate and validate run on it)")
-        return EXIT_OK
     print(margins_block(out["margins"]))
     print(compensator_line(out))
     return EXIT_OK

@@ -27,7 +27,7 @@ def _cmd_margins(args) -> int:
     if args.plot is not None:
         from symdesign.sim.plots import check_plot_path
         check_plot_path(args.plot)              # a bad --plot fails before the design
-    cfg = load_config(args.config, args.overrides)
+    cfg = load_config(args.config, args.overrides, any_structure=True)
     d = design(cfg)
     data = robustness(d)
     if args.plot is not None:

@@ -44,7 +44,8 @@ import numpy as np
 from numpy.polynomial import Chebyshev, Polynomial
 
 __all__ = ["LoopTransfer", "Margins", "MARGIN_KEYS", "LOOPS", "BANDWIDTH_DROP_DB", "loop_margins",
-           "outer_loop", "inner_loop", "inner_loop_digital", "design_loops", "design_margins",
+           "outer_loop", "inner_loop", "inner_loop_digital", "described_inner_loops",
+           "state_feedback_law", "design_loops", "design_margins",
            "controller_poles", "controller_stable", "robustness", "batch_margins"]
 
 #: The keys of one loop's margins, in the order they are printed.
@@ -550,10 +551,121 @@ def inner_loop_digital(loop: str, J: float, K, Pv: float, Pp: float | None, Tf_d
     return LoopTransfer(tuple(float(c) for c in numL), tuple(float(c) for c in denL), float(Ti))
 
 
+def _resolvent(A, B) -> tuple[np.ndarray, list[np.ndarray]]:
+    """``det(xI - A)`` and ``N_j = [adj(xI - A) B]_j`` (descending in ``x``, the latter
+    ``n + 1`` long with a leading 0), by Leverrier's recursion."""
+    A, B = np.asarray(A, float), np.asarray(B, float).reshape(-1)
+    n = len(A)
+    char = np.poly(A) if n else np.array([1.0])
+    rows = []
+    for row in np.eye(n):
+        num = np.zeros(n + 1)
+        Nk = np.eye(n)
+        for k in range(1, n + 1):
+            num[k] = row @ Nk @ B
+            Nk = A @ Nk + char[k] * np.eye(n)
+        rows.append(num)
+    return char, rows
+
+
+def state_feedback_law(states, K, Pv: float, Pp: float | None, N) -> np.ndarray:
+    """The numerator of the continuous loop broken at ``u``: ``s K N + Pv (N_v + Pp N_q)``.
+
+    ``N`` are the numerators of the plant from ``u`` to each state (descending in ``s``,
+    one length, a leading 0: strictly proper), in the order of ``states``; the law is
+    ``u = w - K x``, ``w' = Pv (rv - v)``, ``rv = Pp (rp - q)`` (velocity loop: ``Pp``
+    is ``None``, no ``N_q`` term).
+
+    Examples
+    --------
+    >>> # Rigid velocity loop: N_v = 1/J, so B(s) = (K s + Pv) / J.
+    >>> [round(float(c), 4) for c in state_feedback_law(("v",), [0.3424], 50.975, None, [np.array([0.0, 1 / 0.0023])])]
+    [148.8696, 22163.0435]
+    """
+    n = len(N[0])
+    law = np.convolve([1.0, 0.0], sum(k * np.asarray(Nj, float) for k, Nj in zip(K, N, strict=True)))[1:]
+    law = np.pad(law, (n - len(law), 0)) if len(law) < n else law[-n:]
+    law = law + Pv * np.asarray(N[states.index("v")], float)
+    if Pp is not None:
+        law = law + Pv * Pp * np.asarray(N[states.index("q")], float)
+    return law
+
+
+def _loop_model(design) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of a described design's model that formed ``Tf`` (the design model, or
+    the ``omit`` linearization for ``deadbeat_model = "viscous"``), over ``design.states``."""
+    if design.config.design.deadbeat_model == "design":
+        return np.asarray(design.A, float), np.asarray(design.B, float).reshape(-1)
+    import sympy as sp
+
+    from symdesign.symbolic.plant_loop import description_of, loop_model
+    cfg = design.config
+    lm = loop_model(description_of(cfg.structure()), cfg.design.loop, "omit")
+    subs = {sym: design._numbers[sym.name] for sym in (lm.A.free_symbols | lm.B.free_symbols)}
+    A = np.array(sp.Matrix(lm.A).subs(subs).evalf(), dtype=float)
+    B = np.array(sp.Matrix(lm.B).subs(subs).evalf(), dtype=float).reshape(-1)
+    return A, B
+
+
+def described_inner_loops(design) -> tuple[LoopTransfer, LoopTransfer]:
+    """The continuous and the digital inner loop of a described design, broken at ``u``.
+
+    The plant ``x' = A x + B u`` (the model that formed ``Tf``), the law ``u = w - K x``
+    with ``w' = Pv (rv - v)`` [``rv = Pp (rp - q)``]: ``L(s) = (s K N + Pv (N_v + Pp N_q))
+    / (s det(sI - A))``, ``N_j = [adj(sI - A) B]_j``; its characteristic polynomial is
+    ``Tf``'s denominator.  Digital: the plant sampled by a zero-order hold at ``Ti``,
+    the integrator by forward Euler, ``L(z) = ((z - 1) K X + Ti Pv (X_v + Pp X_q)) /
+    ((z - 1) det(zI - Ad))``.
+
+    Examples
+    --------
+    >>> from symdesign.config import load_config
+    >>> from symdesign.designs.evaluate import design
+    >>> d = design(load_config("examples/rigid_current.toml"))
+    >>> Lc, Ld = described_inner_loops(d)
+    >>> bool(np.allclose(np.add(Lc.num, Lc.den) / Lc.den[0], np.array(d.Tf_den) / d.Tf_den[0]))
+    True
+    >>> Ld.dt == d.config.design.inner_period
+    True
+    """
+    from scipy.linalg import expm
+    states, K, Pv, Pp = tuple(design.states), design.K, design.Pv, design.Pp
+    A, B = _loop_model(design)
+    n = len(A)
+    char, N = _resolvent(A, B)
+    num = state_feedback_law(states, K, Pv, Pp, N)
+    den = np.append(char, 0.0)
+    num = np.pad(num, (len(den) - len(num), 0))
+    cont = LoopTransfer(tuple(float(c) for c in num), tuple(float(c) for c in den), None)
+    Ti = design.config.design.inner_period
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n] = A * Ti, B * Ti
+    E = expm(M)
+    dz, X = _resolvent(E[:n, :n], E[:n, n])
+    zm1 = np.array([1.0, -1.0])
+    KX = sum(k * Xj for k, Xj in zip(K, X, strict=True))
+    numz = np.polyadd(np.polymul(zm1, KX), Ti * Pv * (X[states.index("v")] + (
+        0.0 if Pp is None else Pp * X[states.index("q")])))
+    denz = np.polymul(zm1, dz)
+    m = max(len(numz), len(denz))
+    numz, denz = np.pad(numz, (m - len(numz), 0)), np.pad(denz, (m - len(denz), 0))
+    dig = LoopTransfer(tuple(float(c) for c in numz), tuple(float(c) for c in denz), float(Ti))
+    return cont, dig
+
+
 def design_loops(design) -> dict[str, LoopTransfer | None]:
-    """The three loop transfers of an evaluated design (``outer`` is ``None`` without deadbeat)."""
+    """The three loop transfers of an evaluated design (``outer`` is ``None`` without deadbeat).
+
+    A described plant's design (``design.states`` not empty) has the same three loops over
+    its state vector (:func:`described_inner_loops`); the outer loop is the same form.
+    """
     cfg = design.config
     d = cfg.design
+    if design.states:
+        inner, digital = described_inner_loops(design)
+        return {"outer": (outer_loop(design.Np, design.Dp, design.N2, design.Dc, design.T)
+                          if design.Dc is not None else None),
+                "inner": inner, "inner_digital": digital}
     args = (d.loop, cfg.plant.J, design.K, design.Pv, design.Pp, design.Tf_den)
     return {"outer": (outer_loop(design.Np, design.Dp, design.N2, design.Dc, design.T)
                       if design.Dc is not None else None),
