@@ -149,8 +149,8 @@ def plant_digest(desc: PlantDescription) -> str:
 def loop_design_unavailable(structure: str, what: str = "this command") -> str:
     """The one-line message for a command that is not available for a non-rigid plant yet."""
     return (f"plant.structure = {structure!r}: {what} is not available yet for this structure, so "
-            f"{what} cannot run on it; 'symdesign design', 'check', 'generate', 'simulate', 'validate' "
-            "and 'derive' run on it; use plant.structure = 'rigid' (the default) for the other commands")
+            f"{what} cannot run on it; 'symdesign design', 'check', 'generate', 'simulate', 'validate', "
+            "'margins' and 'derive' run on it; use plant.structure = 'rigid' (the default) for the other commands")
 
 
 @functools.cache

@@ -43,14 +43,14 @@ def test_derive_shows_the_linear_model_and_its_conditions(config, capsys):
     assert "controllable iff Ne(Kt, 0)" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("command", [["margins"], ["locus"], ["effort"], ["compare"],
+@pytest.mark.parametrize("command", [["locus"], ["effort"], ["compare"],
                                      ["sweep", "--vary", "J=±10%", "--samples", "2"]])
 def test_commands_not_available_for_it_yet_refuse_it_in_one_line(config, capsys, command):
     argv = [command[0], config, *command[1:]]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is not available yet for this structure" in err
-    assert "'symdesign design', 'check', 'generate', 'simulate', 'validate' and 'derive' run on it" in err
+    assert "'symdesign design', 'check', 'generate', 'simulate', 'validate', 'margins' and 'derive' run on it" in err
 
 
 def test_the_example_runs_through_check_generate_simulate_and_validate(tmp_path, capsys):
@@ -86,7 +86,8 @@ def test_design_prints_and_jsons_the_feedback_states(config, capsys):
     assert main(["design", config, "--json", *sets]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["states"] == ["q", "v", "i"] and len(data["K"]) == 3 and len(data["Np"]) == 5
-    assert "margins" not in data
+    assert set(data["margins"]) == {"outer", "inner", "inner_digital"}
+    assert isinstance(data["controller_stable"], bool)
     assert main(["design", config, *sets]) == 0
     assert "(on q, v, i)" in capsys.readouterr().out
 
