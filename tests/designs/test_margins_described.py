@@ -162,8 +162,8 @@ def test_the_rigid_axis_written_as_a_description_has_the_rigid_margins():
     rigid = {"J": 0.0023, "Fc": 0.28, "Fv": 0.0176}
     custom = {**rigid, "equations": ["diff(q, t) = v", "J*diff(q, t, 2) = u - Fv*v - friction(v)"],
               "states": ["q", "v"], "input": "u", "outputs": ["q", "v"]}
-    for loop, extra in (("velocity", {"Pv": 50.975, "settling_time": 0.01}),
-                        ("position", {"Pv": 30.0, "Pp": 40.0, "settling_time": 0.1, "overshoot": 5.0})):
+    # The position loop: K over (q, v), both integrators (the velocity loop is rigid_current's).
+    for loop, extra in (("position", {"Pv": 30.0, "Pp": 40.0, "settling_time": 0.1, "overshoot": 5.0}),):
         dsg = {"loop": loop, "friction": "tanh", **extra}
         a = design(config_from_dict({"plant": rigid, "design": dsg}))
         b = design(config_from_dict({"plant": custom, "design": dsg}))
