@@ -579,7 +579,8 @@ def state_feedback_law(states, K, Pv: float, Pp: float | None, N) -> np.ndarray:
     Examples
     --------
     >>> # Rigid velocity loop: N_v = 1/J, so B(s) = (K s + Pv) / J.
-    >>> [round(float(c), 4) for c in state_feedback_law(("v",), [0.3424], 50.975, None, [np.array([0.0, 1 / 0.0023])])]
+    >>> N = [np.array([0.0, 1 / 0.0023])]
+    >>> [round(float(c), 4) for c in state_feedback_law(("v",), [0.3424], 50.975, None, N)]
     [148.8696, 22163.0435]
     """
     n = len(N[0])

@@ -50,7 +50,8 @@ def test_commands_not_available_for_it_yet_refuse_it_in_one_line(config, capsys,
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is not available yet for this structure" in err
-    assert "'symdesign design', 'check', 'generate', 'simulate', 'validate', 'margins' and 'derive' run on it" in err
+    assert ("'symdesign design', 'check', 'generate', 'simulate', 'validate', 'margins' and 'derive' "
+            "run on it") in err
 
 
 def test_the_example_runs_through_check_generate_simulate_and_validate(tmp_path, capsys):
