@@ -16,7 +16,7 @@ def test_the_notebooks_exist():
     names = [p.stem for p in PATHS]
     assert names == ["01_velocity_loop", "02_position_loop", "03_regenerate", "04_four_cases",
                      "05_symbolic_vs_numeric", "06_reversal_errors", "07_root_locus", "08_margins",
-                     "09_identify"]
+                     "09_identify", "10_two_mass", "11_rigid_current"]
 
 
 @pytest.mark.parametrize("path", PATHS, ids=lambda p: p.stem)
