@@ -49,8 +49,18 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 @pytest.fixture(scope="session", autouse=True)
 def symdesign_cache_dir(tmp_path_factory):
-    """Point ``SYMDESIGN_CACHE_DIR`` at a per-session temporary folder (restored after)."""
-    path = tmp_path_factory.mktemp("symdesign-cache")
+    """Point ``SYMDESIGN_CACHE_DIR`` at a per-run temporary folder (restored after).
+
+    Under pytest-xdist every worker of the run shares one folder (beside the workers' own
+    temporary folders), so a structure is derived once per run, not once per worker: the
+    cache writes each entry atomically and checks its digest before use, so workers may
+    write it at the same time.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        path = tmp_path_factory.getbasetemp().parent / "symdesign-cache"
+        path.mkdir(exist_ok=True)
+    else:
+        path = tmp_path_factory.mktemp("symdesign-cache")
     old = os.environ.get("SYMDESIGN_CACHE_DIR")
     os.environ["SYMDESIGN_CACHE_DIR"] = str(path)
     yield path

@@ -35,7 +35,6 @@ import ctypes
 import dataclasses
 import importlib.util
 import json
-import math
 import shutil
 import subprocess
 import warnings
@@ -466,12 +465,14 @@ def test_the_fmu_and_clashing_state_names_are_refused(designs, tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def test_the_cli_keeps_refusing_a_described_plant(tmp_path, one_line_error):
+def test_the_cli_refuses_an_ill_conditioned_described_design_and_writes_nothing(tmp_path, one_line_error):
+    # The two-mass plant with the default 10 ms sample time against its default settling
+    # time: Np and Dp are numerically not coprime, so there is no reliable deadbeat law
+    # (tests/cli/test_plant_cli.py generates a well-posed described plant's controller).
     from symdesign.cli import main
     cfg = tmp_path / "tm.toml"
     lines = ["[plant]"] + [f"{k} = {json.dumps(v)}" for k, v in TWO_MASS.items()]
     cfg.write_text("\n".join(lines + ["", "[design]", 'loop = "position"', ""]))
     status = main(["generate", str(cfg), "--out", str(tmp_path / "out")])
-    one_line_error(status, "two_mass")
+    one_line_error(status, "numerically not coprime", "Np N2 + Dp Dc = 1")
     assert not (tmp_path / "out").exists()
-    assert math.isfinite(TWO_MASS["k"])
