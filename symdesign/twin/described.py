@@ -47,7 +47,7 @@ from symdesign.config import Config
 from symdesign.config.equation_text import SideValues, compile_side, split_equation
 from symdesign.config.plant_description import PlantDescription
 from symdesign.errors import ConfigError, ParameterError
-from symdesign.twin.discrete import _floats, outer_design
+from symdesign.twin.discrete import _floats, explicit_gains, outer_design
 
 __all__ = ["LinearPlant", "LoopModel", "linearize_at_rest", "target_polynomial", "settling_time",
            "ITAE", "MAX_LOOP_ORDER", "described_design"]
@@ -508,13 +508,7 @@ def described_design(cfg: Config) -> dict:
         raise ConfigError(f"design.settling_rule = {d.settling_rule!r}: a described plant "
                           f"(plant.structure = {p.structure!r}) supports settling_rule = 'exact' only "
                           "(the thesis formulas are for the rigid axis's loops)")
-    if d.Pv is None or (d.loop == "position" and d.Pp is None):
-        missing = "Pv" if d.Pv is None else "Pp"
-        raise ConfigError(
-            f"the numeric twin needs explicit gains: design.{missing} is not set; "
-            "resolve the automatic gains first and pass them with cfg.with_gains(Pv=..., Pp=...)")
-    Pv = float(d.Pv)
-    Pp = float(d.Pp) if d.loop == "position" else None
+    Pv, Pp = explicit_gains(cfg)
     T = float(d.sample_time)
     desc = p.description
     values = _values(cfg)

@@ -25,7 +25,7 @@ import control
 import numpy as np
 
 from symdesign.config import LUGRE_VELOCITY_LOOP, Config, DesignOptions, Plant
-from symdesign.errors import ConfigError, UnplaceableLoopError
+from symdesign.errors import UnplaceableLoopError
 from symdesign.twin.discrete import (  # noqa: F401 (_common_root, _sylvester: the tests' names here)
     _common_root,
     _floats,
@@ -35,6 +35,7 @@ from symdesign.twin.discrete import (  # noqa: F401 (_common_root, _sylvester: t
     _sylvester,
     _tf_arrays,
     _zoh_q,
+    explicit_gains,
     outer_design,
 )
 
@@ -395,13 +396,7 @@ def numeric_design(cfg: Config) -> dict:
     if not p.is_rigid:
         from symdesign.twin.described import described_design
         return described_design(cfg)
-    if d.Pv is None or (d.loop == "position" and d.Pp is None):
-        missing = "Pv" if d.Pv is None else "Pp"
-        raise ConfigError(
-            f"the numeric twin needs explicit gains: design.{missing} is not set; "
-            "resolve the automatic gains first and pass them with cfg.with_gains(Pv=..., Pp=...)")
-    Pv = float(d.Pv)
-    Pp = float(d.Pp) if d.loop == "position" else None
+    Pv, Pp = explicit_gains(cfg)
     T = float(d.sample_time)
 
     zeta, wn = _spec(d)

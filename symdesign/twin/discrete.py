@@ -25,7 +25,7 @@ import control
 import numpy as np
 
 from symdesign.config import Config, Reference
-from symdesign.errors import DegreeError, NotCoprimeError, ParameterError
+from symdesign.errors import ConfigError, DegreeError, NotCoprimeError, ParameterError
 
 #: Relative distance below which two roots count as one common root.
 _COMMON_ROOT_RTOL = 1e-8
@@ -379,3 +379,28 @@ def outer_design(cl: control.StateSpace, cfg: Config) -> dict[str, Any]:
         N2, Dc = _solve_diophantine(Np, Dp, d.feedback_degrees, ("Np", "Dp", "N2", "Dc"))
         out.update({"N1": _floats(N1), "Q1": _floats(Q1), "N2": _floats(N2), "Dc": _floats(Dc)})
     return out
+
+
+def explicit_gains(cfg: Config) -> tuple[float, float | None]:
+    """``(Pv, Pp)`` of the configuration (``Pp`` ``None`` for the velocity loop): the twin
+    designs at given gains, never choosing them.
+
+    Raises
+    ------
+    ConfigError
+        ``Pv`` (or, in the position loop, ``Pp``) is not set.
+
+    Examples
+    --------
+    >>> from symdesign.config import config_from_dict
+    >>> explicit_gains(config_from_dict({"plant": {"J": 1.0, "Fc": 0.0, "Fv": 0.0},
+    ...                                  "design": {"loop": "velocity", "Pv": 2.0}}))
+    (2.0, None)
+    """
+    d = cfg.design
+    if d.Pv is None or (d.loop == "position" and d.Pp is None):
+        missing = "Pv" if d.Pv is None else "Pp"
+        raise ConfigError(
+            f"the numeric twin needs explicit gains: design.{missing} is not set; "
+            "resolve the automatic gains first and pass them with cfg.with_gains(Pv=..., Pp=...)")
+    return float(d.Pv), (float(d.Pp) if d.loop == "position" else None)
