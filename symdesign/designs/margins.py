@@ -528,16 +528,8 @@ def inner_loop_digital(loop: str, J: float, K, Pv: float, Pp: float | None, Tf_d
     M[:n, :n], M[:n, n] = Ac * Ti, Bc * Ti
     E = expm(M)
     Ad, Bd = E[:n, :n], E[:n, n]
-    dz = np.poly(Ad)                                     # det(z I - Ad), descending in z
-    # C (zI - Ad)^-1 Bd = C adj(zI - Ad) Bd / det: numerator by the resolvent's Leverrier form.
-    outputs = []
-    for row in np.eye(n):
-        numz = np.zeros(n + 1)
-        Nk = np.eye(n)
-        for k in range(1, n + 1):
-            numz[k] = row @ Nk @ Bd
-            Nk = Ad @ Nk + dz[k] * np.eye(n)
-        outputs.append(numz)
+    # det(z I - Ad), and each state's row of adj(zI - Ad) Bd (Leverrier), descending in z.
+    dz, outputs = _resolvent(Ad, Bd)
     zm1 = np.array([1.0, -1.0])
     if loop == "velocity":
         numL = np.polymul(np.polyadd(K[0] * zm1, [Ti * Pv]), outputs[0])
